@@ -31,6 +31,51 @@ pub struct Case {
     /// a known, documented disagreement under investigation. Pending scenes are still rendered,
     /// compared and reported, but do not fail the test suite.
     pub pending: Option<String>,
+    /// What `validation/references/<scene>.json` says of the reference, if it exists.
+    pub reference_meta: Option<ReferenceMeta>,
+}
+
+/// The provenance of a reference (its `.json` written by `tools/mitsuba_reference.py`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceMeta {
+    pub variant: String,
+    pub spp: u64,
+    pub passes: u64,
+    pub bands: Option<u64>,
+}
+
+impl ReferenceMeta {
+    /// Reads the fields it knows; `None` when the file is missing or is not such a record.
+    pub fn read(path: &Path) -> Option<Self> {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+        Some(Self {
+            variant: v.get("variant")?.as_str()?.to_owned(),
+            spp: v.get("spp")?.as_u64()?,
+            passes: v.get("passes")?.as_u64()?,
+            bands: v
+                .get("bands")
+                .and_then(|b| b.get("count"))
+                .and_then(|c| c.as_u64()),
+        })
+    }
+
+    /// Mitsuba's scalar renderer seeds pixels with correlated PCG32 streams, so the variance of
+    /// such a reference is unreliable (validation/README.md, "Mitsuba's scalar RNG").
+    pub fn variance_unreliable(&self) -> bool {
+        self.variant.starts_with("scalar")
+    }
+
+    pub fn describe(&self) -> String {
+        let bands = self
+            .bands
+            .map(|n| format!(", sum of {n} bands"))
+            .unwrap_or_default();
+        format!(
+            "{} spp, {} passes{bands}, {}",
+            self.spp, self.passes, self.variant
+        )
+    }
 }
 
 /// The scenes of `repo/scenes` that have a reference, and those that have none.
@@ -64,6 +109,7 @@ pub fn cases(repo: &Path) -> Result<(Vec<Case>, Vec<String>), String> {
             with.push(Case {
                 test_spp: spp.get(&name).copied().unwrap_or(DEFAULT_TEST_SPP),
                 pending: pending.get(&name).cloned(),
+                reference_meta: ReferenceMeta::read(&refs.join(format!("{name}.json"))),
                 scene: repo.join("scenes").join(format!("{name}.json")),
                 reference,
                 reference_var,
@@ -185,6 +231,29 @@ pub fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Re
             "not all scenes pass"
         }
     );
+    let scalar: Vec<&str> = outcomes
+        .iter()
+        .filter(|o| {
+            o.case
+                .reference_meta
+                .as_ref()
+                .is_some_and(|m| m.variance_unreliable())
+        })
+        .map(|o| o.case.name.as_str())
+        .collect();
+    if !scalar.is_empty() {
+        let _ = writeln!(
+            md,
+            "Warning: the references of {} were rendered with Mitsuba's `scalar_spectral`, whose \
+             per-pixel random streams are correlated, so their variance is unreliable \
+             (`validation/README.md`, \"Mitsuba's scalar RNG\"); render them with `llvm_ad_spectral`.\n",
+            scalar
+                .iter()
+                .map(|s| format!("`{s}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let pending: Vec<&Outcome> = outcomes
         .iter()
         .filter(|o| o.case.pending.is_some())
@@ -208,9 +277,15 @@ pub fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Re
         let png = dir.join(format!("{}.png", o.case.name));
         write_comparison_png(&png, &o.ours, &o.reference, &CompareOptions::default())
             .map_err(|e| e.to_string())?;
+        let reference = o
+            .case
+            .reference_meta
+            .as_ref()
+            .map(|m| format!("; reference {}", m.describe()))
+            .unwrap_or_default();
         let _ = writeln!(
             md,
-            "## {}\n\nneumann {} spp in {:.1} s; verdict **{}**.\n\n![{}](report/{}.png)\n",
+            "## {}\n\nneumann {} spp in {:.1} s{reference}; verdict **{}**.\n\n![{}](report/{}.png)\n",
             o.case.name,
             o.spp,
             o.seconds,
@@ -232,4 +307,56 @@ pub fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Re
     }
     let path = repo.join("validation/report.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("neumann-validate-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn reference_meta_reads_the_tool_record() {
+        let p = write(
+            "banded.json",
+            r#"{"variant": "llvm_ad_spectral", "spp": 6400, "passes": 16, "bands": {"count": 200}}"#,
+        );
+        let m = ReferenceMeta::read(&p).unwrap();
+        assert_eq!(m.bands, Some(200));
+        assert!(!m.variance_unreliable());
+        assert_eq!(
+            m.describe(),
+            "6400 spp, 16 passes, sum of 200 bands, llvm_ad_spectral"
+        );
+        let p = write(
+            "plain.json",
+            r#"{"variant": "scalar_spectral", "spp": 1024, "passes": 16, "bands": null}"#,
+        );
+        let m = ReferenceMeta::read(&p).unwrap();
+        assert_eq!(m.bands, None);
+        assert!(m.variance_unreliable());
+        // Not a record of the tool, or not JSON: no metadata, not an error.
+        assert_eq!(
+            ReferenceMeta::read(&write("other.json", r#"{"spp": 3}"#)),
+            None
+        );
+        assert_eq!(ReferenceMeta::read(&write("bad.json", "{")), None);
+        assert_eq!(ReferenceMeta::read(&p.with_file_name("missing.json")), None);
+    }
+
+    #[test]
+    fn the_committed_references_are_found_with_their_records() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (cases, _) = cases(repo).unwrap();
+        let cornell = cases.iter().find(|c| c.name == "cornell_box").unwrap();
+        let m = cornell.reference_meta.as_ref().unwrap();
+        assert_eq!(m.variant, "llvm_ad_spectral");
+        assert!(m.passes >= 2);
+    }
 }

@@ -15,6 +15,17 @@ fn every_scene_agrees_with_mitsuba() {
         .collect();
     let table = validate::summary_table(&outcomes);
     println!("{table}");
+    for c in cases.iter().filter(|c| {
+        c.reference_meta
+            .as_ref()
+            .is_some_and(|m| m.variance_unreliable())
+    }) {
+        println!(
+            "warning: {}: reference rendered with scalar_spectral, whose variance is unreliable \
+             (validation/README.md, \"Mitsuba's scalar RNG\")",
+            c.name
+        );
+    }
     // Scenes in validation/pending.json are known, documented disagreements: reported, not failed.
     for o in outcomes.iter().filter(|o| o.case.pending.is_some()) {
         let state = if o.report.pass {

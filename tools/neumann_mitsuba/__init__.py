@@ -3,5 +3,5 @@
 Entry point: tools/mitsuba_reference.py. Methods: validation/README.md.
 """
 
-TOOL_VERSION = "1.0.0"
+TOOL_VERSION = "1.1.0"
 MITSUBA_VERSION = "3.9.1"

@@ -17,6 +17,28 @@ from .reader import ConvertError
 
 REPO = Path(__file__).resolve().parents[2]
 SPECTRAL_VARIANTS = ["scalar_spectral", "llvm_ad_spectral"]
+# Where Debian's libllvm19 puts LLVM (tools/setup_llvm.sh installs it).
+DEFAULT_LIBLLVM = "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1"
+
+
+def resolve_variant(requested: str) -> tuple[str, list[str]]:
+    """`auto` picks llvm_ad_spectral when libLLVM 19 is available, else scalar_spectral.
+
+    References should come from llvm_ad_spectral: Mitsuba's scalar renderer seeds each pixel's
+    PCG32 with consecutive integers as the initial state on one shared stream, so neighbouring
+    pixels and consecutive passes of a pixel draw statistically dependent numbers, and the
+    variance estimated from the passes is wrong (validation/README.md, "Mitsuba's scalar RNG";
+    tools/check_mitsuba_rng.py). The vectorised variants scramble seed and index with TEA."""
+    notes = []
+    if requested == "auto":
+        if not os.environ.get("DRJIT_LIBLLVM_PATH") and os.path.exists(DEFAULT_LIBLLVM):
+            os.environ["DRJIT_LIBLLVM_PATH"] = DEFAULT_LIBLLVM
+        requested = "llvm_ad_spectral" if os.environ.get("DRJIT_LIBLLVM_PATH") else "scalar_spectral"
+    if requested == "scalar_spectral":
+        notes.append("scalar_spectral: Mitsuba seeds pixel RNGs with consecutive PCG32 states, so "
+                     "pixels and passes are correlated and the variance of the mean is unreliable; "
+                     "use llvm_ad_spectral for references (tools/setup_llvm.sh)")
+    return requested, notes
 
 
 def parse_args(argv):
@@ -35,8 +57,11 @@ def parse_args(argv):
                     help="CI check: convert, load, render 2 passes x 1 spp (4 bands) into a temp dir")
     ap.add_argument("--check", action="store_true", help="convert and load only, no render")
     ap.add_argument("--dump", action="store_true", help="print the Mitsuba dict of each scene")
-    ap.add_argument("--variant", default="scalar_spectral", choices=SPECTRAL_VARIANTS,
-                    help="Mitsuba variant (llvm_ad_spectral needs DRJIT_LIBLLVM_PATH, LLVM 19)")
+    ap.add_argument("--variant", default="auto", choices=["auto"] + SPECTRAL_VARIANTS,
+                    help="Mitsuba variant: llvm_ad_spectral (needs libLLVM 19: tools/setup_llvm.sh, "
+                         "or DRJIT_LIBLLVM_PATH) or scalar_spectral, whose pixel RNGs are correlated "
+                         "(validation/README.md); auto (default): llvm_ad_spectral if libLLVM 19 is "
+                         "found, else scalar_spectral with a warning")
     ap.add_argument("--threads", type=int, default=None, help="drjit thread count (default: all cores)")
     ap.add_argument("--out", type=Path, default=None,
                     help="output directory (default validation/references; --quick: a temp dir)")
@@ -98,6 +123,9 @@ def _jsonable(x):
 
 def main(argv=None) -> int:
     a = parse_args(sys.argv[1:] if argv is None else argv)
+    if a.selftest and a.variant == "auto":
+        a.variant = "scalar_spectral"  # the self-test evaluates spectra pointwise, scalar-style
+    a.variant, variant_notes = resolve_variant(a.variant)
     mi, dr = setup_mitsuba(a.variant, a.threads)
     if a.selftest:
         from .selftest import run
@@ -125,6 +153,9 @@ def main(argv=None) -> int:
         else:
             out = REPO / "validation" / "references"
     failures = 0
+    if not (a.dump or a.check):
+        for n in variant_notes:
+            print(f"warning: {n}", file=sys.stderr)
     try:
         for f in files:
             try:
@@ -153,7 +184,8 @@ def main(argv=None) -> int:
                 passes = a.passes or (8 if banded else 16)
                 meta = render_reference(c, mi, dr, spp=a.spp, passes=passes, n_bands=a.bands,
                                         band_method=a.band_method, force_bands=a.force_bands,
-                                        seed=a.seed, variant=a.variant, out_dir=out)
+                                        seed=a.seed, variant=a.variant, out_dir=out,
+                                        extra_warnings=variant_notes)
                 print(f"{f}: wrote {out / (c.name + '.exr')} (+ .var.exr, .json): "
                       f"{meta['spp']} spp, {meta['passes']} passes, render {meta['render_time_s']} s, "
                       f"{meta['paths_per_s']} paths/s, total {time.perf_counter() - t0:.1f} s")

@@ -35,10 +35,15 @@ def plan(conv: Conversion, n_bands: int, band_method: str, force_bands: bool) ->
     return [Job("full", 1.0, Ctx())]
 
 
-def seed_stride(width: int, height: int) -> int:
-    """Mitsuba's scalar renderer seeds pixel streams as seed*W*H + block_id*32*32 + i, and the
+def seed_stride(width: int, height: int, variant: str) -> int:
+    """Distance between the seeds of consecutive passes.
+
+    Mitsuba's scalar renderer seeds pixel streams as seed*W*H + block_id*32*32 + i, and the
     block grid can cover more than W*H pixels; consecutive seeds this far apart never share a
-    stream."""
+    stream (they are still correlated: validation/README.md). The vectorised variants seed
+    sample i of a render with TEA(seed, i), so consecutive seeds are distinct streams."""
+    if not variant.startswith("scalar"):
+        return 1
     covered = math.ceil(width / 32) * math.ceil(height / 32) * 1024
     return max(1, math.ceil(covered / (width * height)))
 
@@ -65,15 +70,17 @@ def file_sha256(p: Path) -> str:
 
 def render_reference(conv: Conversion, mi, dr, *, spp: int, passes: int, n_bands: int,
                      band_method: str, force_bands: bool, seed: int, variant: str,
-                     out_dir: Path, log=print) -> dict:
+                     out_dir: Path, log=print, extra_warnings: list[str] = ()) -> dict:
     jobs = plan(conv, n_bands, band_method, force_bands)
     banded = jobs[0].ctx.band is not None
     spp_job = spp_per_job_pass(spp, passes, len(jobs), banded)
     H, W = conv.height, conv.width
-    stride = seed_stride(W, H)
+    stride = seed_stride(W, H, variant)
     last_seed = seed + stride * (len(jobs) * passes - 1)
-    if (last_seed + stride) * W * H > 2**32:
-        raise RuntimeError(f"seeds up to {last_seed} overflow Mitsuba's 32-bit seed*W*H; "
+    scale = W * H if variant.startswith("scalar") else 1
+    if (last_seed + stride) * scale > 2**32:
+        raise RuntimeError(f"seeds up to {last_seed} overflow Mitsuba's 32-bit seed"
+                           f"{'*W*H' if scale > 1 else ''}; "
                            "use fewer passes or bands")
 
     mean_tot = np.zeros((H, W, 3))
@@ -150,7 +157,7 @@ def render_reference(conv: Conversion, mi, dr, *, spp: int, passes: int, n_bands
             "dof_per_job": passes - 1,
         },
         "bands": None,
-        "warnings": conv.warnings,
+        "warnings": list(conv.warnings) + list(extra_warnings),
         "notes": conv.notes,
     }
     if banded:
