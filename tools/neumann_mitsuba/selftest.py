@@ -430,6 +430,12 @@ class Runner:
         self.err("mesh missing", with_(b, "shapes.0", {"type": "obj", "filename": "nope.obj"}), "shapes[0].filename", "not found")
         self.err("mesh no filename", with_(b, "shapes.0", {"type": "obj"}), "shapes[0]", "missing field `filename`")
 
+        # --- seeds of consecutive passes -------------------------------------------------------
+        from .render import seed_stride
+        self.expect("seed stride", seed_stride(480, 320, "scalar_spectral") == 1
+                    and seed_stride(500, 300, "scalar_spectral") == 2
+                    and seed_stride(500, 300, "llvm_ad_spectral") == 1)
+
         # --- renders: a band sum equals the full render (srf and emission methods) ---------------
         env = {"integrator": {"type": "path", "max_depth": 2},
                "sensor": {"type": "perspective", "fov": 30, "film": {"width": 8, "height": 8}},
