@@ -159,3 +159,43 @@ fn time_budget_renders_progressively() {
     assert!(t >= 0.5, "stopped early: {t} s");
     assert!(dir.join("t.png").is_file());
 }
+
+#[test]
+fn compare_finds_both_variance_files() {
+    // Two references (mean EXR + `.var.exr` beside it), e.g. from disjoint Mitsuba seeds: both
+    // variances are found, so identical images pass with z = 0, and a 1 % brighter copy fails.
+    let dir = std::env::temp_dir().join(format!("neumann-cli-cmp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let refs = repo().join("validation/references");
+    for (from, to) in [
+        ("seed_case1.exr", "a.exr"),
+        ("seed_case1.var.exr", "a.var.exr"),
+    ] {
+        std::fs::copy(refs.join(from), dir.join(to)).unwrap();
+    }
+    let compare = |ours: &str| {
+        Command::new(env!("CARGO_BIN_EXE_neumann"))
+            .args(["compare", ours])
+            .arg(refs.join("seed_case1.exr"))
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = compare("a.exr");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(!text.contains("no variance"), "{text}");
+    let mut img = Image::read_exr(&dir.join("a.exr")).unwrap();
+    img.channels
+        .iter_mut()
+        .for_each(|(_, d)| d.iter_mut().for_each(|v| *v *= 1.01));
+    img.write_exr(&dir.join("b.exr")).unwrap();
+    std::fs::copy(dir.join("a.var.exr"), dir.join("b.var.exr")).unwrap();
+    let out = compare("b.exr");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct CompareArgs {
-    /// Our render (EXR; variance from `var.*` channels unless --ours-var is given).
+    /// Our render (EXR; variance from --ours-var, else its `var.*` channels, else OURS with
+    /// `.var.exr` if it exists).
     pub ours: PathBuf,
     /// The reference render (EXR).
     pub reference: PathBuf,
@@ -37,20 +38,30 @@ pub fn run(a: &CompareArgs) -> Result<bool, String> {
     if !(a.alpha > 0.0 && a.alpha < 1.0) {
         return Err(format!("--alpha must be in (0, 1), got {}", a.alpha));
     }
-    let ref_var = a.ref_var.clone().or_else(|| {
-        let stem = a.reference.file_stem()?.to_str()?;
-        let p = a.reference.with_file_name(format!("{stem}.var.exr"));
-        p.is_file().then_some(p)
-    });
     let opts = CompareOptions {
         block_size: a.block,
         alpha: a.alpha,
         max_mean_rel_diff: a.max_mean_rel_diff,
         ..Default::default()
     };
+    let ref_var = a.ref_var.clone().or_else(|| sibling_variance(&a.reference));
+    // Our render carries its variance as channels (`render --variance`); a render written
+    // without them (e.g. a second Mitsuba reference) may have a `.var.exr` beside it.
+    let ours_var = match (&a.ours_var, sibling_variance(&a.ours)) {
+        (Some(v), _) => Some(v.clone()),
+        (None, Some(sib)) => {
+            let probe = load_estimate(&a.ours, None, &opts.channels).map_err(|e| e.to_string())?;
+            probe
+                .channels
+                .iter()
+                .all(|c| c.variance.is_none())
+                .then_some(sib)
+        }
+        (None, None) => None,
+    };
     let report = compare_files(
         &a.ours,
-        a.ours_var.as_deref(),
+        ours_var.as_deref(),
         &a.reference,
         ref_var.as_deref(),
         &opts,
@@ -58,11 +69,18 @@ pub fn run(a: &CompareArgs) -> Result<bool, String> {
     .map_err(|e| e.to_string())?;
     println!("{report}");
     if let Some(png) = &a.png {
-        let o = load_estimate(&a.ours, a.ours_var.as_deref(), &opts.channels)
+        let o = load_estimate(&a.ours, ours_var.as_deref(), &opts.channels)
             .map_err(|e| e.to_string())?;
         let r = load_estimate(&a.reference, ref_var.as_deref(), &opts.channels)
             .map_err(|e| e.to_string())?;
         write_comparison_png(png, &o, &r, &opts).map_err(|e| e.to_string())?;
     }
     Ok(report.pass)
+}
+
+/// `X.var.exr` beside `X.exr`, if it exists.
+fn sibling_variance(image: &std::path::Path) -> Option<PathBuf> {
+    let stem = image.file_stem()?.to_str()?;
+    let p = image.with_file_name(format!("{stem}.var.exr"));
+    p.is_file().then_some(p)
 }
