@@ -73,6 +73,16 @@ impl Spectrum {
                 scale,
                 illuminant: false,
             } => SampledSpectrum(rgb2spec::eval_sigmoid4(*coeffs, wl.lambda.0) * *scale),
+            // RGB emission (every NEE sample of an RGB light): the same operations as
+            // `eval_one`, the sigmoid on 4 lanes at once.
+            Spectrum::Rgb {
+                coeffs,
+                scale,
+                illuminant: true,
+            } => {
+                let d65 = SampledSpectrum::from_fn(|i| cie::d65_norm(wl.lambda[i]));
+                SampledSpectrum(rgb2spec::eval_sigmoid4(*coeffs, wl.lambda.0) * *scale) * d65
+            }
             _ => SampledSpectrum::from_fn(|i| self.eval_one(wl.lambda[i])),
         }
     }
@@ -142,5 +152,37 @@ mod tests {
         assert!((p.eval(575.0) - 0.7).abs() < 1e-6);
         assert!((p.eval(650.0) - 0.9).abs() < 1e-6);
         assert_eq!(p.eval(660.0), 0.0);
+    }
+
+    #[test]
+    fn eval_equals_eval_one_lane_by_lane() {
+        // The 4-lane fast paths must compute exactly what the scalar definition does.
+        let spectra = [
+            Spectrum::Constant(0.3),
+            Spectrum::from_rgb_reflectance([0.8, 0.3, 0.1]),
+            Spectrum::from_rgb_reflectance([0.0, 1.0, 0.0]),
+            Spectrum::from_rgb_illuminant([18.387, 13.9873, 6.75357]),
+            Spectrum::from_rgb_illuminant([0.0, 0.0, 2.0]),
+            Spectrum::Blackbody {
+                temperature: 4800.0,
+                scale: 0.0016,
+            },
+            Spectrum::D65 { scale: 2.0 },
+            Spectrum::Piecewise(PiecewiseLinear::new(vec![400.0, 700.0], vec![0.2, 0.9])),
+        ];
+        for u in [0.0, 0.137, 0.5, 0.93] {
+            let wl = SampledWavelengths::sample_visible(u);
+            for s in &spectra {
+                let v = s.eval(&wl);
+                for i in 0..4 {
+                    assert_eq!(
+                        v[i].to_bits(),
+                        s.eval_one(wl.lambda[i]).to_bits(),
+                        "{s:?} at {}",
+                        wl.lambda[i]
+                    );
+                }
+            }
+        }
     }
 }
