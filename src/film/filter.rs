@@ -7,8 +7,8 @@
 //!
 //! Mitsuba 3 conventions (MITSUBA.md §3): pixel (i, j) covers `[i, i+1) × [j, j+1)` with its centre
 //! at `+0.5`; the Gaussian is separable, `w(dx)·w(dy)`, with
-//! `w(d) = max(0, exp(−d²/2σ²) − exp(−r²/2σ²))` of the distance `d` from a sample to a pixel
-//! centre. Weights are relative: a pixel is `Σ w·x / Σ w`, so no normalisation is needed. The box
+//! `w(d) ≈ max(0, exp(−d²/2σ²) − exp(−r²/2σ²))` of the distance `d` from a sample to a pixel
+//! centre, evaluated with Mitsuba's own polynomial approximation ([`GaussianKernel`]). Weights are relative: a pixel is `Σ w·x / Σ w`, so no normalisation is needed. The box
 //! filter is not a kernel at all: like Mitsuba's image block, it ignores the sub-pixel position.
 
 use serde::{Deserialize, Serialize};
@@ -124,22 +124,46 @@ impl Filter {
 }
 
 /// The Gaussian with its constants precomputed, for the splatting loop.
+///
+/// Evaluated as Mitsuba 3 does on the CPU (`src/rfilters/gaussian.cpp`, the kernel its
+/// `llvm_*` variants splat with): a degree-9 minimax polynomial `p(x) ≈ exp(−x/2)` on
+/// `x = d²/σ² ∈ [0, 16]`, shifted by `p(16)` so that it reaches zero at the radius 4σ, clamped
+/// at 0. It differs from the exact truncated Gaussian by up to 7.4e-4 of the peak, so the two
+/// renderers splat with the same weights. Checked by `tools/check_gaussian_filter.py`
+/// (seed_case1, σ = 0.5, 1024 + 8192 spp, block variances from 32 passes each: χ²/B 1.107 against
+/// Mitsuba, 1.09–1.12 between halves of either renderer's passes).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct GaussianKernel {
     pub radius: f32,
-    neg_inv_2var: f32,
-    floor: f32,
+    /// Coefficients of the polynomial in d² (already divided by σ^2i, constant term shifted).
+    coeff: [f32; 10],
 }
+
+/// Mitsuba's Remez fit of exp(−x/2) on [0, 16] (degree 9, minus its value at 16).
+const REMEZ_EXP_HALF: [f64; 10] = [
+    9.992604880e-1,
+    -4.977025247e-1,
+    1.222248550e-1,
+    -1.932406282e-2,
+    2.136713061e-3,
+    -1.679873860e-4,
+    9.202145248e-6,
+    -3.329417433e-7,
+    7.128382794e-9,
+    -6.821193280e-11,
+];
 
 impl GaussianKernel {
     pub fn new(stddev: f32) -> Self {
         let radius = 4.0 * stddev;
-        let neg_inv_2var = -1.0 / (2.0 * stddev * stddev);
-        Self {
-            radius,
-            neg_inv_2var,
-            floor: (radius * radius * neg_inv_2var).exp(),
+        let mut coeff = [0.0f32; 10];
+        let mut scale = 1.0f64;
+        for (c, &r) in coeff.iter_mut().zip(&REMEZ_EXP_HALF) {
+            *c = (r * scale) as f32;
+            scale /= (stddev as f64) * (stddev as f64);
         }
+        coeff[0] -= poly(&coeff, radius * radius);
+        Self { radius, coeff }
     }
 
     #[inline]
@@ -147,8 +171,14 @@ impl GaussianKernel {
         if d.abs() >= self.radius {
             return 0.0;
         }
-        ((d * d * self.neg_inv_2var).exp() - self.floor).max(0.0)
+        poly(&self.coeff, d * d).max(0.0)
     }
+}
+
+/// Σ cᵢ xⁱ (Horner).
+#[inline]
+fn poly(c: &[f32; 10], x: f32) -> f32 {
+    c.iter().rev().fold(0.0, |acc, &ci| acc * x + ci)
 }
 
 #[cfg(test)]
@@ -167,6 +197,29 @@ mod tests {
         assert_eq!(f.eval_1d(-0.5), f.eval_1d(0.5));
         assert_eq!(f.radius(), 2.0);
         assert_eq!(f.margin(), 2);
+    }
+
+    #[test]
+    fn gaussian_is_mitsubas_polynomial_close_to_the_exact_kernel() {
+        for stddev in [0.3f32, 0.5, 1.0, 2.0] {
+            let k = GaussianKernel::new(stddev);
+            let r = 4.0 * stddev;
+            let floor = (-8.0f32).exp();
+            for i in 0..=400 {
+                let d = r * i as f32 / 400.0;
+                let exact = ((-d * d / (2.0 * stddev * stddev)).exp() - floor).max(0.0);
+                // The minimax error of the fit is 7.4e-4 (its constant term is 0.99926).
+                assert!(
+                    (k.eval(d) - exact).abs() < 1.0e-3,
+                    "σ {stddev}, d {d}: {} vs {exact}",
+                    k.eval(d)
+                );
+                assert!(k.eval(d) >= 0.0 && k.eval(-d) == k.eval(d));
+            }
+            assert!(k.eval(r * 0.999) < 1e-3 && k.eval(r) == 0.0);
+            // Mitsuba's value at 0: its constant 0.99926 minus p(16) ≈ 4e-6 (the fit, not exp(−8)).
+            assert!((k.eval(0.0) - 0.999_256).abs() < 2e-5, "{}", k.eval(0.0));
+        }
     }
 
     #[test]
