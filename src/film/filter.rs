@@ -8,7 +8,8 @@
 //! Mitsuba 3 conventions (MITSUBA.md §3): pixel (i, j) covers `[i, i+1) × [j, j+1)` with its centre
 //! at `+0.5`; the Gaussian is separable, `w(dx)·w(dy)`, with
 //! `w(d) ≈ max(0, exp(−d²/2σ²) − exp(−r²/2σ²))` of the distance `d` from a sample to a pixel
-//! centre, evaluated with Mitsuba's own polynomial approximation ([`GaussianKernel`]). Weights are relative: a pixel is `Σ w·x / Σ w`, so no normalisation is needed. The box
+//! centre, evaluated with Mitsuba's own polynomial approximation ([`GaussianKernel`]). Weights
+//! are relative: a pixel is `Σ w·x / Σ w`, so no normalisation is needed. The box
 //! filter is not a kernel at all: like Mitsuba's image block, it ignores the sub-pixel position.
 
 use serde::{Deserialize, Serialize};

@@ -30,9 +30,10 @@ def resolve_variant(requested: str) -> tuple[str, list[str]]:
     variance estimated from the passes is wrong (validation/README.md, "Mitsuba's scalar RNG";
     tools/check_mitsuba_rng.py). The vectorised variants scramble seed and index with TEA."""
     notes = []
+    if requested != "scalar_spectral" and not os.environ.get("DRJIT_LIBLLVM_PATH") \
+            and os.path.exists(DEFAULT_LIBLLVM):
+        os.environ["DRJIT_LIBLLVM_PATH"] = DEFAULT_LIBLLVM
     if requested == "auto":
-        if not os.environ.get("DRJIT_LIBLLVM_PATH") and os.path.exists(DEFAULT_LIBLLVM):
-            os.environ["DRJIT_LIBLLVM_PATH"] = DEFAULT_LIBLLVM
         requested = "llvm_ad_spectral" if os.environ.get("DRJIT_LIBLLVM_PATH") else "scalar_spectral"
     if requested == "scalar_spectral":
         notes.append("scalar_spectral: Mitsuba seeds pixel RNGs with consecutive PCG32 states, so "
