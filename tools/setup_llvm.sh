@@ -19,9 +19,9 @@ if [ ! -e "$lib" ]; then
     fi
     echo "setup_llvm: installing libllvm19" >&2
     export DEBIAN_FRONTEND=noninteractive
-    if ! timeout 600 $sudo apt-get install -y -q libllvm19 >/dev/null 2>&1; then
-        timeout 300 $sudo apt-get update -q >/dev/null 2>&1 || true
-        timeout 600 $sudo apt-get install -y -q libllvm19 >/dev/null 2>&1 \
+    if ! timeout 240 $sudo apt-get install -y -q libllvm19 >/dev/null 2>&1; then
+        timeout 120 $sudo apt-get update -q >/dev/null 2>&1 || true
+        timeout 240 $sudo apt-get install -y -q libllvm19 >/dev/null 2>&1 \
             || { echo "setup_llvm: apt-get install libllvm19 failed" >&2; exit 1; }
     fi
     [ -e "$lib" ] || { echo "setup_llvm: libllvm19 installed but $lib is missing" >&2; exit 1; }
