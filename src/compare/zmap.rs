@@ -84,16 +84,7 @@ fn display_planes(e: &Estimate) -> [Vec<f32>; 3] {
         return [r, g, b];
     }
     if let (Some(x), Some(y), Some(z)) = (get("X"), get("Y"), get("Z")) {
-        let m = crate::spectrum::cie::XYZ_TO_SRGB;
-        let n = x.len();
-        let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-        for i in 0..n {
-            let v = m * glam::Vec3::new(x[i], y[i], z[i]);
-            out[0][i] = v.x;
-            out[1][i] = v.y;
-            out[2][i] = v.z;
-        }
-        return out;
+        return crate::film::xyz_planes_to_srgb(&x, &y, &z);
     }
     let c = e
         .channels

@@ -9,6 +9,19 @@ use glam::Vec3;
 pub(crate) use crate::spectrum::cie::rgb_bar;
 pub(crate) use crate::spectrum::cie::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, XYZ_TO_SRGB};
 
+/// Linear sRGB planes from X, Y, Z planes (`XYZ_TO_SRGB` per pixel), for display.
+pub fn xyz_planes_to_srgb(x: &[f32], y: &[f32], z: &[f32]) -> [Vec<f32>; 3] {
+    let n = x.len().min(y.len()).min(z.len());
+    let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    for i in 0..n {
+        let v = XYZ_TO_SRGB * Vec3::new(x[i], y[i], z[i]);
+        out[0][i] = v.x;
+        out[1][i] = v.y;
+        out[2][i] = v.z;
+    }
+    out
+}
+
 /// The sRGB opto-electronic transfer function (IEC 61966-2-1), for 8-bit previews.
 #[inline]
 pub fn srgb_oetf(v: f32) -> f32 {

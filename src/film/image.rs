@@ -207,15 +207,6 @@ impl Image {
             return Some([r.to_vec(), g.to_vec(), b.to_vec()]);
         }
         let [x, y, z] = self.channels3(["X", "Y", "Z"])?;
-        let m = super::color::XYZ_TO_SRGB;
-        let n = self.pixel_count();
-        let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-        for i in 0..n {
-            let v = m * glam::Vec3::new(x[i], y[i], z[i]);
-            out[0][i] = v.x;
-            out[1][i] = v.y;
-            out[2][i] = v.z;
-        }
-        Some(out)
+        Some(super::color::xyz_planes_to_srgb(x, y, z))
     }
 }

@@ -67,7 +67,7 @@ pub mod filter;
 mod image;
 pub mod png_io;
 
-pub use color::{LUMINANCE, encode_srgb8, srgb_oetf};
+pub use color::{LUMINANCE, encode_srgb8, srgb_oetf, xyz_planes_to_srgb};
 pub use exr_io::{
     EMISSIVE_UNITS, SPECTRAL_LAYOUT_VERSION, parse_spectral_channel_name, read_exr,
     spectral_channel_name,
