@@ -2,11 +2,13 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use neumann::film::{ExrOptions, OutputColor, RenderInfo};
-use neumann::render::{RenderOptions, render};
+use neumann::render::{Progress, RenderSettings, Silent, render};
 use neumann::scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
+
+mod progress_bar;
 
 /// The scene `neumann` renders when run without arguments.
 const DEFAULT_SCENE: &str = include_str!("../scenes/default.json");
@@ -35,7 +37,7 @@ struct RenderArgs {
     /// Output EXR (default: the scene's name with .exr, in the working directory).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Samples per pixel (default: the scene's sampler.sample_count); with --time, the maximum.
+    /// Samples per pixel (default: the scene's sampler.sample_count); with --time-budget, the maximum.
     #[arg(long)]
     spp: Option<u32>,
     /// Random seed (default: the scene's sampler.seed).
@@ -44,9 +46,9 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Render progressive passes until this many seconds are spent.
+    /// Render progressive passes until this many seconds of wall-clock time are spent.
     #[arg(long, value_name = "SECONDS")]
-    time: Option<f64>,
+    time_budget: Option<f64>,
     /// Also write an sRGB PNG preview.
     #[arg(long, value_name = "OUT.png")]
     preview: Option<PathBuf>,
@@ -142,22 +144,14 @@ fn main() -> ExitCode {
 fn render_default() -> Result<(), Failure> {
     let file = Path::new("<embedded>/scenes/default.json");
     let desc = scene::parse_str(DEFAULT_SCENE, file).map_err(Failure::user)?;
+    let settings = RenderSettings::from_desc(&desc, file).map_err(Failure::user)?;
     let sc = scene::build(&desc, file, Path::new(".")).map_err(Failure::user)?;
     eprintln!("neumann: rendering the default scene to render.exr and render.png");
-    let out = render(
-        &sc,
-        &RenderOptions {
-            spp: sc.spp,
-            seed: sc.seed,
-            time_budget: None,
-            spectral_bands: 0,
-            progress: true,
-        },
-    );
+    let out = render(&sc, &settings, &progress_bar::Bar::default());
     report(&out);
     let info = RenderInfo {
         spp: out.spp,
-        seed: sc.seed,
+        seed: settings.seed,
         render_time_s: out.seconds,
         scene_file: file.display().to_string(),
     };
@@ -192,11 +186,11 @@ fn report(out: &neumann::render::RenderOutput) {
 }
 
 fn run_render(a: &RenderArgs) -> Result<(), Failure> {
-    if let Some(t) = a.time
+    if let Some(t) = a.time_budget
         && !(t.is_finite() && t > 0.0)
     {
         return Err(Failure::user(format!(
-            "--time must be a positive number of seconds, got {t}"
+            "--time-budget must be a positive number of seconds, got {t}"
         )));
     }
     if a.spp == Some(0) {
@@ -230,25 +224,29 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     if let Some(p) = &a.preview {
         check_output_dir(p)?;
     }
-    let (_, sc) = scene::load_file(&a.scene).map_err(Failure::user)?;
-    let spp = a
-        .spp
-        .unwrap_or(if a.time.is_some() { u32::MAX } else { sc.spp });
-    let seed = a.seed.unwrap_or(sc.seed);
-    let opts = RenderOptions {
-        spp,
-        seed,
-        time_budget: a.time.map(Duration::from_secs_f64),
+    let (sc, settings) = neumann::render::load_file(&a.scene).map_err(Failure::user)?;
+    let budget = a.time_budget.map(Duration::from_secs_f64);
+    let opts = RenderSettings {
+        spp: a.spp.unwrap_or(if budget.is_some() {
+            u32::MAX
+        } else {
+            settings.spp
+        }),
+        seed: a.seed.unwrap_or(settings.seed),
+        time_budget: budget,
         spectral_bands: a.spectral_bands,
-        progress: !a.quiet,
+        ..settings
     };
+    let seed = opts.seed;
+    let bar = progress_bar::Bar::default();
+    let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
     let out = match a.threads {
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .map_err(|e| Failure::user(format!("cannot start {t} threads: {e}")))?
-            .install(|| render(&sc, &opts)),
-        None => render(&sc, &opts),
+            .install(|| render(&sc, &opts, progress)),
+        None => render(&sc, &opts, progress),
     };
     if !a.quiet || a.stats {
         report(&out);

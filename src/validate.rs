@@ -9,8 +9,7 @@
 use crate::compare::{
     CompareOptions, CompareReport, Estimate, load_estimate, write_comparison_png,
 };
-use crate::render::{RenderOptions, render};
-use crate::scene;
+use crate::render::{RenderSettings, Silent, render};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -135,18 +134,14 @@ pub struct Outcome {
 /// Render `case` with neumann at `spp` (default: the case's) and compare with its reference.
 /// `scale` multiplies our image (1 for the real test; ≠ 1 to show the test's power).
 pub fn run_case(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String> {
-    let (_, sc) = scene::load_file(&case.scene).map_err(|e| e.to_string())?;
+    let (sc, settings) = crate::render::load_file(&case.scene).map_err(|e| e.to_string())?;
     let spp = spp.unwrap_or(case.test_spp);
-    let out = render(
-        &sc,
-        &RenderOptions {
-            spp,
-            seed: TEST_SEED,
-            time_budget: None,
-            spectral_bands: 0,
-            progress: false,
-        },
-    );
+    let settings = RenderSettings {
+        spp,
+        seed: TEST_SEED,
+        ..settings
+    };
+    let out = render(&sc, &settings, &Silent);
     let mut ours = Estimate::from_film(&out.film);
     if scale != 1.0 {
         for c in &mut ours.channels {

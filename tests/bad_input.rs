@@ -234,7 +234,9 @@ fn bad_cli_flags() {
     for args in [
         &["render", "good.json", "--spp", "0"][..],
         &["render", "good.json", "--spp", "many"],
-        &["render", "good.json", "--time", "-3"],
+        &["render", "good.json", "--time-budget", "-3"],
+        // The wall-clock budget was `--time` before scene time existed; the old name is refused.
+        &["render", "good.json", "--time", "5"],
         &["render", "good.json", "--threads", "0"],
         &["render", "good.json", "--bogus"],
         &["render", "good.json", "--channels", "cmyk"],

@@ -142,7 +142,7 @@ fn time_budget_renders_progressively() {
             "-q",
             "-o",
             "t.exr",
-            "--time",
+            "--time-budget",
             "0.5",
             "--preview",
             "t.png",

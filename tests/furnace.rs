@@ -5,7 +5,7 @@ mod common;
 use common::*;
 
 /// A scene with one unit sphere of `bsdf` inside a constant spectral environment of value 1.
-fn furnace(bsdf: &str) -> neumann::scene::Scene {
+fn furnace(bsdf: &str) -> Job {
     load_json(&format!(
         r#"{{
         "integrator": {{ "type": "path", "max_depth": -1 }},

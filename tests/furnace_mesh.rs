@@ -29,7 +29,7 @@ fn furnace(
     fov: f32,
     w: u32,
     h: u32,
-) -> neumann::scene::Scene {
+) -> Job {
     let shape = shape.trim_end().strip_suffix('}').expect("a JSON object");
     load_json(&format!(
         r#"{{
@@ -45,7 +45,7 @@ fn furnace(
 
 /// Render and check that no 4×4 block and no pixel column of any channel deviates from the
 /// environment by more than 5σ, nor the image mean by more than 5σ or 0.5 %.
-fn check(name: &str, scene: &neumann::scene::Scene, spp: u32) {
+fn check(name: &str, scene: &Job, spp: u32) {
     let out = render_spp(scene, spp, 11);
     let (w, h) = (out.film.width() as usize, out.film.height() as usize);
     let rgb = out.film.rgb();

@@ -13,8 +13,8 @@
 mod common;
 use common::*;
 use neumann::film::OutputColor;
-use neumann::render::{RenderOptions, render};
-use neumann::scene::desc::Strategy;
+use neumann::integrator::Strategy;
+use neumann::render::{RenderSettings, Silent, render};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -67,20 +67,17 @@ fn libm_fingerprint() -> u64 {
 }
 
 fn render_hash(path: &std::path::Path, strategy: Option<Strategy>) -> u64 {
-    let mut sc = load(path);
+    let job = load(path);
+    let mut settings = RenderSettings {
+        spp: SPP,
+        seed: SEED,
+        spectral_bands: BANDS,
+        ..job.settings
+    };
     if let Some(s) = strategy {
-        sc.integrator.strategy = s;
+        settings.integrator.strategy = s;
     }
-    let out = render(
-        &sc,
-        &RenderOptions {
-            spp: SPP,
-            seed: SEED,
-            time_budget: None,
-            spectral_bands: BANDS,
-            progress: false,
-        },
-    );
+    let out = render(&job.scene, &settings, &Silent);
     let mut h = Fnv::new();
     for color in [OutputColor::Rgb, OutputColor::Xyz] {
         for ch in out.film.color(color) {
@@ -121,7 +118,8 @@ fn every_scene_renders_bit_identically_to_the_recorded_hashes() {
     let file = repo().join("tests/data/render_hashes.txt");
     let now = current();
     if std::env::var_os("NEUMANN_BLESS").is_some() {
-        let mut s = String::from("# key hash (tests/render_hashes.rs; NEUMANN_BLESS=1 re-records)\n");
+        let mut s =
+            String::from("# key hash (tests/render_hashes.rs; NEUMANN_BLESS=1 re-records)\n");
         for (k, v) in &now {
             writeln!(s, "{k} {v}").unwrap();
         }

@@ -9,7 +9,7 @@ fn every_scene_renders_finite() {
     for path in scene_files() {
         let mut sc = load(&path);
         // Keep it quick: a quarter-resolution-like crop is not possible, so few spp.
-        sc.integrator.max_depth = sc.integrator.max_depth.min(64);
+        sc.settings.integrator.max_depth = sc.settings.integrator.max_depth.min(64);
         let out = render_spp(&sc, 2, 7);
         assert_eq!(
             out.film.nonfinite_count(),
@@ -64,5 +64,5 @@ fn embedded_default_scene_is_the_scenes_default() {
     let text = std::fs::read_to_string(repo().join("scenes/default.json")).unwrap();
     assert!(text.contains("\"sensor\""));
     let sc = load(&repo().join("scenes/default.json"));
-    assert!(sc.camera.width >= 320);
+    assert!(sc.scene.camera.width >= 320);
 }

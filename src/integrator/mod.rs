@@ -4,6 +4,18 @@ pub mod path;
 
 pub use path::PathIntegrator;
 
+/// Which estimators the path tracer combines (for stability studies); `Mis` is the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Strategy {
+    /// BSDF sampling and next-event estimation, weighted by the power heuristic.
+    #[default]
+    Mis,
+    /// BSDF sampling only: emission found by it counts fully; delta lights are invisible.
+    Bsdf,
+    /// Next-event estimation only: emission found by BSDF sampling after a smooth bounce counts 0.
+    Nee,
+}
+
 /// Counters gathered per tile and summed (for Mrays/s and `--stats`).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Stats {

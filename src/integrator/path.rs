@@ -11,12 +11,11 @@
 //! emission found by BSDF sampling counts fully; delta lights are then invisible), `nee` (emission
 //! found by BSDF sampling after a smooth bounce counts zero).
 
-use super::{Stats, mis_power};
+use super::{Stats, Strategy, mis_power};
 use crate::geometry::{Frame, Ray, Vec3};
 use crate::light::Light;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
-use crate::scene::desc::Strategy;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
 /// Relative shortening of shadow rays so they stop before the light's surface.

@@ -6,9 +6,7 @@ use super::{Scene, SceneError};
 use crate::accel::Geometry;
 use crate::bsdf::{self, Bsdf, Diffuse};
 use crate::camera::{self, Camera};
-use crate::film::Filter;
 use crate::geometry::{Mat4, Transform, Vec3};
-use crate::integrator::PathIntegrator;
 use crate::light::{Light, LightSampler};
 use crate::shape::{self, Disk, Mesh, Shape, ShapeKind, Sphere};
 use crate::spectrum::{PiecewiseLinear, Spectrum};
@@ -704,44 +702,6 @@ impl Builder<'_> {
         }
 
         let camera = self.camera()?;
-        let filter = match &desc.sensor.params().film.rfilter {
-            FilterDesc::Box(_) => Filter::Box,
-            FilterDesc::Gaussian(g) => {
-                let f = Filter::Gaussian {
-                    stddev: self.positive(g.stddev, "sensor.film.rfilter.stddev")?,
-                };
-                f.validate()
-                    .map_err(|e| self.err("sensor.film.rfilter.stddev", e))?;
-                f
-            }
-        };
-        let sampler = &desc.sensor.params().sampler;
-        self.check(
-            sampler.sample_count >= 1,
-            "sensor.sampler.sample_count",
-            || format!("must be >= 1, got {}", sampler.sample_count),
-        )?;
-        let integrator = match &desc.integrator {
-            IntegratorDesc::Path(p) => {
-                self.check(p.max_depth >= -1, "integrator.max_depth", || {
-                    format!("must be >= -1 (-1 = unlimited), got {}", p.max_depth)
-                })?;
-                self.check(p.rr_depth >= 1, "integrator.rr_depth", || {
-                    format!("must be >= 1, got {}", p.rr_depth)
-                })?;
-                PathIntegrator {
-                    max_depth: if p.max_depth < 0 {
-                        u32::MAX
-                    } else {
-                        p.max_depth as u32
-                    },
-                    rr_depth: p.rr_depth as u32,
-                    hide_emitters: p.hide_emitters,
-                    strategy: p.strategy,
-                }
-            }
-        };
-
         let geometry = Geometry::new(shapes);
         let (_, radius) = geometry.bounds().bounding_sphere();
         let powers: Vec<f32> = lights
@@ -759,10 +719,6 @@ impl Builder<'_> {
             light_sampler,
             env_light,
             camera,
-            filter,
-            integrator,
-            spp: sampler.sample_count,
-            seed: sampler.seed,
         })
     }
 

@@ -48,7 +48,7 @@ impl Default for IntegratorDesc {
 /// Which estimators the path tracer combines (for stability studies); `mis` is the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Strategy {
+pub enum StrategyDesc {
     #[default]
     Mis,
     Bsdf,
@@ -63,7 +63,7 @@ pub struct PathDesc {
     /// Depth from which Russian roulette starts.
     pub rr_depth: i32,
     pub hide_emitters: bool,
-    pub strategy: Strategy,
+    pub strategy: StrategyDesc,
 }
 
 impl Default for PathDesc {
@@ -72,7 +72,7 @@ impl Default for PathDesc {
             max_depth: -1,
             rr_depth: 5,
             hide_emitters: false,
-            strategy: Strategy::Mis,
+            strategy: StrategyDesc::Mis,
         }
     }
 }

@@ -1,4 +1,6 @@
-//! Scenes: the JSON description ([`desc`]) and the immutable render scene built from it.
+//! Scenes: the JSON description ([`desc`]) and the immutable world built from it: geometry,
+//! materials, lights and camera. What to compute in it (integrator, sampler, filter, spp) is
+//! [`crate::render::RenderSettings`], read from the same description.
 //!
 //! ```
 //! let json = r#"{
@@ -23,13 +25,11 @@ pub use error::SceneError;
 use crate::accel::Geometry;
 use crate::bsdf::Bsdf;
 use crate::camera::Camera;
-use crate::film::Filter;
-use crate::integrator::PathIntegrator;
 use crate::light::{Light, LightSampler};
 use desc::SceneDesc;
 use std::path::Path;
 
-/// The immutable scene a render reads: flattened geometry with its BVH, materials, lights.
+/// The immutable world a render reads: flattened geometry with its BVH, materials, lights, camera.
 pub struct Scene {
     pub geometry: Geometry,
     pub bsdfs: Vec<Bsdf>,
@@ -42,11 +42,6 @@ pub struct Scene {
     /// Index of the environment light, if any.
     pub env_light: Option<usize>,
     pub camera: Camera,
-    pub filter: Filter,
-    pub integrator: PathIntegrator,
-    /// Samples per pixel and seed from the scene's sampler (the command line may override them).
-    pub spp: u32,
-    pub seed: u64,
 }
 
 /// Parse a scene description; errors name `file` and the JSON path.

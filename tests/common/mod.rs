@@ -1,8 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use neumann::render::{RenderOptions, RenderOutput, render};
-use neumann::scene::{self, Scene};
+use neumann::render::{self, RenderOutput, RenderSettings, Silent};
+use neumann::scene::Scene;
 use std::path::{Path, PathBuf};
 
 pub fn repo() -> PathBuf {
@@ -19,26 +19,31 @@ pub fn scene_files() -> Vec<PathBuf> {
     v
 }
 
-pub fn load(path: &Path) -> Scene {
-    scene::load_file(path).unwrap_or_else(|e| panic!("{e}")).1
+/// A loaded scene file: the world and the settings it states.
+pub struct Job {
+    pub scene: Scene,
+    pub settings: RenderSettings,
 }
 
-pub fn load_json(json: &str) -> Scene {
-    scene::load_str(json, Path::new("test.json"), &repo().join("scenes"))
-        .unwrap_or_else(|e| panic!("{e}"))
+pub fn load(path: &Path) -> Job {
+    let (scene, settings) = render::load_file(path).unwrap_or_else(|e| panic!("{e}"));
+    Job { scene, settings }
 }
 
-pub fn render_spp(scene: &Scene, spp: u32, seed: u64) -> RenderOutput {
-    render(
-        scene,
-        &RenderOptions {
-            spp,
-            seed,
-            time_budget: None,
-            spectral_bands: 0,
-            progress: false,
-        },
-    )
+pub fn load_json(json: &str) -> Job {
+    let (scene, settings) = render::load_str(json, Path::new("test.json"), &repo().join("scenes"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    Job { scene, settings }
+}
+
+/// Render `job` at `spp` samples per pixel with `seed` (its other settings as the scene states).
+pub fn render_spp(job: &Job, spp: u32, seed: u64) -> RenderOutput {
+    let settings = RenderSettings {
+        spp,
+        seed,
+        ..job.settings.clone()
+    };
+    render::render(&job.scene, &settings, &Silent)
 }
 
 /// A scratch directory unique to the calling test.

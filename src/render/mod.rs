@@ -4,29 +4,24 @@
 //! are merged into the film in a fixed order, and passes are added in order, so an image depends
 //! on the seed and the pass schedule only, never on the number of threads.
 
+mod progress;
+mod settings;
+
+pub use progress::{Progress, ProgressUnit, Silent};
+pub use settings::{RenderSettings, SamplerType};
+
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
 use crate::geometry::{UVec2, Vec2};
-use crate::integrator::Stats;
+use crate::integrator::{PathIntegrator, Stats};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneError};
 use crate::spectrum::SampledWavelengths;
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Tile edge in pixels.
 pub const TILE_SIZE: u32 = 16;
-
-#[derive(Clone, Debug)]
-pub struct RenderOptions {
-    /// Samples per pixel (with `time_budget`, the maximum).
-    pub spp: u32,
-    pub seed: u64,
-    /// Render progressive passes until this much time is spent.
-    pub time_budget: Option<Duration>,
-    pub spectral_bands: u32,
-    /// Show a progress bar on stderr.
-    pub progress: bool,
-}
 
 pub struct RenderOutput {
     pub film: Film,
@@ -39,11 +34,12 @@ pub struct RenderOutput {
 /// Render one pass: samples `[s0, s1)` of every pixel.
 fn render_pass(
     scene: &Scene,
+    integrator: &PathIntegrator,
     film: &Film,
     s0: u32,
     s1: u32,
     seed: u64,
-    progress: &Progress,
+    progress: &Meter,
 ) -> (Vec<FilmTile>, Stats) {
     use rayon::prelude::*;
     let rects: Vec<TileRect> = film.tile_rects(TILE_SIZE);
@@ -52,7 +48,7 @@ fn render_pass(
         .map(|r| {
             let mut tile = film.tile(r.x0, r.y0, r.x1, r.y1);
             let mut stats = Stats::default();
-            render_tile(scene, &mut tile, r, s0, s1, seed, &mut stats);
+            render_tile(scene, integrator, &mut tile, r, s0, s1, seed, &mut stats);
             progress.tile_done(stats.rays + stats.shadow_rays);
             (tile, stats)
         })
@@ -68,8 +64,10 @@ fn render_pass(
     (tiles, total)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn render_tile(
     scene: &Scene,
+    integrator: &PathIntegrator,
     tile: &mut FilmTile,
     r: &TileRect,
     s0: u32,
@@ -90,9 +88,7 @@ fn render_tile(
                 let mut wl = SampledWavelengths::sample_visible(sampler.next_1d());
                 let u_lens = if lens { sampler.next_2d() } else { Vec2::ZERO };
                 let (ray, t_max) = cam.generate_ray(pos, u_lens);
-                let l = scene
-                    .integrator
-                    .li(scene, ray, t_max, &mut wl, &mut sampler, stats);
+                let l = integrator.li(scene, ray, t_max, &mut wl, &mut sampler, stats);
                 tile.add_sample(UVec2::new(x, y), pos, &wl, l);
                 stats.paths += 1;
             }
@@ -100,70 +96,61 @@ fn render_tile(
     }
 }
 
-struct Progress {
-    bar: Option<indicatif::ProgressBar>,
+/// Counts rays for the rate shown by a [`Progress`] observer.
+struct Meter<'a> {
+    observer: &'a dyn Progress,
     rays: AtomicU64,
     start: Instant,
-    /// The bar counts tiles (fixed spp) rather than time (progressive).
-    per_tile: bool,
 }
 
-impl Progress {
-    fn new(show: bool, len: u64, unit: &str, per_tile: bool) -> Self {
-        let bar = show.then(|| {
-            let b = indicatif::ProgressBar::new(len);
-            let style = indicatif::ProgressStyle::with_template(&format!(
-                "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit} ETA {{eta}} {{msg}}"
-            ))
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-            b.set_style(style);
-            b
-        });
-        Self {
-            bar,
-            rays: AtomicU64::new(0),
-            start: Instant::now(),
-            per_tile,
-        }
-    }
+impl Meter<'_> {
     fn tile_done(&self, rays: u64) {
         let total = self.rays.fetch_add(rays, Ordering::Relaxed) + rays;
-        if let Some(b) = &self.bar {
-            let secs = self.start.elapsed().as_secs_f64().max(1e-9);
-            b.set_message(format!("{:.2} Mrays/s", total as f64 / secs / 1e6));
-            if self.per_tile {
-                b.inc(1);
-            }
-        }
-    }
-    fn set_position(&self, pos: u64) {
-        if let Some(b) = &self.bar {
-            b.set_position(pos);
-        }
-    }
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish();
-        }
+        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+        self.observer.tile_done(total as f64 / secs);
     }
 }
 
-/// Render `scene` with `opts`.
-pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
+/// Load a scene file: the world and the settings it states.
+pub fn load_file(path: &Path) -> Result<(Scene, RenderSettings), SceneError> {
+    let (desc, scene) = crate::scene::load_file(path)?;
+    Ok((scene, RenderSettings::from_desc(&desc, path)?))
+}
+
+/// Parse a scene from JSON text (relative mesh paths resolve against `base_dir`): the world and
+/// the settings it states.
+pub fn load_str(
+    json: &str,
+    file: &Path,
+    base_dir: &Path,
+) -> Result<(Scene, RenderSettings), SceneError> {
+    let desc = crate::scene::parse_str(json, file)?;
+    let settings = RenderSettings::from_desc(&desc, file)?;
+    Ok((crate::scene::build(&desc, file, base_dir)?, settings))
+}
+
+/// Render `scene` with `opts`, reporting to `progress`.
+pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> RenderOutput {
     let start = Instant::now();
     let mut film = Film::new(FilmOptions {
         width: scene.camera.width,
         height: scene.camera.height,
-        filter: scene.filter,
+        filter: opts.filter,
         spectral_bands: opts.spectral_bands,
     });
+    let integrator = &opts.integrator;
+    let meter = Meter {
+        observer: progress,
+        rays: AtomicU64::new(0),
+        start,
+    };
     let n_tiles = film.tile_rects(TILE_SIZE).len() as u64;
     let mut stats = Stats::default();
     let mut done = 0u32;
     match opts.time_budget {
         None => {
-            let progress = Progress::new(opts.progress, n_tiles, "tiles", true);
-            let (tiles, s) = render_pass(scene, &film, 0, opts.spp, opts.seed, &progress);
+            progress.start(n_tiles, ProgressUnit::Tiles);
+            let (tiles, s) = render_pass(scene, integrator, &film, 0, opts.spp, opts.seed, &meter);
             film.merge_tiles(tiles);
             stats += s;
             done = opts.spp;
@@ -171,17 +158,16 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> RenderOutput {
         }
         Some(budget) => {
             // Progressive passes: start with 1 spp and size later passes to ~1/8 of the budget.
-            let progress = Progress::new(
-                opts.progress,
+            progress.start(
                 (budget.as_secs_f64() * 10.0) as u64,
-                "×0.1 s",
-                false,
+                ProgressUnit::Deciseconds,
             );
             let mut chunk = 1u32;
             while done < opts.spp {
                 let n = chunk.min(opts.spp - done);
                 let t0 = Instant::now();
-                let (tiles, s) = render_pass(scene, &film, done, done + n, opts.seed, &progress);
+                let (tiles, s) =
+                    render_pass(scene, integrator, &film, done, done + n, opts.seed, &meter);
                 film.merge_tiles(tiles);
                 stats += s;
                 done += n;

@@ -1,0 +1,123 @@
+//! What to compute, apart from the world it is computed in: the integrator, the sampler, the
+//! film's reconstruction filter and extra channels, and the budget.
+//!
+//! A scene file states both the world (`shapes`, `emitters`, `sensor` geometry) and these
+//! settings (`integrator`, `sensor.sampler`, `sensor.film.rfilter`); [`RenderSettings::from_desc`]
+//! reads the latter, with the same located errors as the scene builder, and the command line
+//! overrides them (`--spp`, `--seed`, `--spectral-bands`, `--time-budget`). The next issues add
+//! the sample range, crop window and shutter here.
+
+use crate::film::Filter;
+use crate::integrator::{PathIntegrator, Strategy};
+use crate::scene::SceneError;
+use crate::scene::desc::{FilterDesc, IntegratorDesc, SamplerKind, SceneDesc, StrategyDesc};
+use std::path::Path;
+use std::time::Duration;
+
+/// Which sample generator drives the camera samples (see [`crate::sampling`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SamplerType {
+    /// Independent uniform samples (Mitsuba's `independent`).
+    #[default]
+    Independent,
+}
+
+/// Everything a render needs besides the [`crate::scene::Scene`].
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    pub integrator: PathIntegrator,
+    pub sampler: SamplerType,
+    /// Samples per pixel (with `time_budget`, the maximum).
+    pub spp: u32,
+    pub seed: u64,
+    pub filter: Filter,
+    /// Equal spectral bands over 360–830 nm accumulated as extra channels (0: none).
+    pub spectral_bands: u32,
+    /// Render progressive passes until this much wall-clock time is spent.
+    pub time_budget: Option<Duration>,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            integrator: PathIntegrator::default(),
+            sampler: SamplerType::Independent,
+            spp: 4,
+            seed: 0,
+            filter: Filter::Box,
+            spectral_bands: 0,
+            time_budget: None,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// The settings a scene description states; errors name `file` and the JSON path.
+    pub fn from_desc(desc: &SceneDesc, file: &Path) -> Result<Self, SceneError> {
+        let err = |path: &str, msg: String| SceneError::new(file, path, msg);
+        let params = desc.sensor.params();
+        let filter = match &params.film.rfilter {
+            FilterDesc::Box(_) => Filter::Box,
+            FilterDesc::Gaussian(g) => {
+                if !(g.stddev.is_finite() && g.stddev > 0.0) {
+                    return Err(err(
+                        "sensor.film.rfilter.stddev",
+                        format!("must be > 0, got {}", g.stddev),
+                    ));
+                }
+                let f = Filter::Gaussian { stddev: g.stddev };
+                f.validate()
+                    .map_err(|e| err("sensor.film.rfilter.stddev", e))?;
+                f
+            }
+        };
+        let sampler = &params.sampler;
+        if sampler.sample_count < 1 {
+            return Err(err(
+                "sensor.sampler.sample_count",
+                format!("must be >= 1, got {}", sampler.sample_count),
+            ));
+        }
+        let integrator = match &desc.integrator {
+            IntegratorDesc::Path(p) => {
+                if p.max_depth < -1 {
+                    return Err(err(
+                        "integrator.max_depth",
+                        format!("must be >= -1 (-1 = unlimited), got {}", p.max_depth),
+                    ));
+                }
+                if p.rr_depth < 1 {
+                    return Err(err(
+                        "integrator.rr_depth",
+                        format!("must be >= 1, got {}", p.rr_depth),
+                    ));
+                }
+                PathIntegrator {
+                    max_depth: if p.max_depth < 0 {
+                        u32::MAX
+                    } else {
+                        p.max_depth as u32
+                    },
+                    rr_depth: p.rr_depth as u32,
+                    hide_emitters: p.hide_emitters,
+                    strategy: match p.strategy {
+                        StrategyDesc::Mis => Strategy::Mis,
+                        StrategyDesc::Bsdf => Strategy::Bsdf,
+                        StrategyDesc::Nee => Strategy::Nee,
+                    },
+                }
+            }
+        };
+        Ok(Self {
+            integrator,
+            sampler: match sampler.kind {
+                SamplerKind::Independent => SamplerType::Independent,
+            },
+            spp: sampler.sample_count,
+            seed: sampler.seed,
+            filter,
+            spectral_bands: 0,
+            time_budget: None,
+        })
+    }
+}
