@@ -13,7 +13,7 @@
 
 use super::{Stats, Strategy, mis_power};
 use crate::geometry::{Frame, Ray, Vec3};
-use crate::light::Light;
+use crate::light::Emitter;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -111,17 +111,22 @@ impl PathIntegrator {
             stats.rays += 1;
             let skip_emission = std::mem::take(&mut st.skip_emission);
             let Some(its) = scene.geometry.intersect(&st.ray, st.t_max) else {
-                if let Some(env) = scene.env_light
-                    && !(self.hide_emitters && st.depth == 0)
-                    && !skip_emission
-                {
-                    let w = self.emission_weight(scene, env, st.prev_delta, st.prev_pdf, || {
-                        scene.lights[env].pdf_li(&scene.geometry, st.prev_p, Vec3::ZERO, Vec3::ZERO)
-                    });
-                    if w > 0.0
-                        && let Light::Constant { radiance } = &scene.lights[env]
-                    {
-                        l += st.beta * radiance.eval(wl) * w;
+                if !(self.hide_emitters && st.depth == 0) && !skip_emission {
+                    for &env in &scene.env_lights {
+                        let light = &scene.lights[env];
+                        let w =
+                            self.emission_weight(scene, env, st.prev_delta, st.prev_pdf, || {
+                                light.pdf_li(
+                                    &scene.geometry,
+                                    st.prev_p,
+                                    st.ray.time,
+                                    Vec3::ZERO,
+                                    Vec3::ZERO,
+                                )
+                            });
+                        if w > 0.0 {
+                            l += st.beta * light.eval_environment(st.ray.d, wl) * w;
+                        }
                     }
                 }
                 break;
@@ -137,14 +142,15 @@ impl PathIntegrator {
                     st.t_max -= its.t;
                     continue;
                 }
-                if !skip_emission && let Light::Area { radiance, .. } = &scene.lights[light] {
-                    let le = Light::le_area(radiance, its.ns, wo_world, wl);
+                if !skip_emission {
+                    let le = scene.lights[light].le(its.ns, wo_world, wl);
                     if !le.is_black() {
                         let w =
                             self.emission_weight(scene, light, st.prev_delta, st.prev_pdf, || {
                                 scene.lights[light].pdf_li(
                                     &scene.geometry,
                                     st.prev_p,
+                                    st.ray.time,
                                     its.p,
                                     its.ng,
                                 )
@@ -184,7 +190,8 @@ impl PathIntegrator {
                 let u_light = sampler.next_1d();
                 let u = sampler.next_2d();
                 if let Some((li, pmf)) = scene.light_sampler.sample(u_light)
-                    && let Some(ls) = scene.lights[li].sample_li(&scene.geometry, its.p, wl, u)
+                    && let Some(ls) =
+                        scene.lights[li].sample_li(&scene.geometry, its.p, st.ray.time, wl, u)
                 {
                     let wo = frame.to_local(ls.wi);
                     let (f, bsdf_pdf) = bsdf.eval_pdf(wl, wi, wo);

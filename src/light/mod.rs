@@ -10,35 +10,71 @@
 //! Conventions follow Mitsuba 3 (MITSUBA.md §6): a delta light (point, directional) has no MIS and
 //! is invisible to camera and BSDF rays; the constant environment is occluded by everything.
 
+//!
+//! # Contract
+//! Each emitter is a struct in its own file implementing [`Emitter`]; [`Light`] is the closed
+//! enum the scene stores them in (one arm per type, dispatched statically). An emitter answers
+//! for itself: how to sample it from a point ([`Emitter::sample_li`]) and with what density
+//! ([`Emitter::pdf_li`]), what it emits towards a viewer who found it by chance (on its surface,
+//! [`Emitter::le`]; at infinity, [`Emitter::eval_environment`]), and roughly how much power it
+//! has ([`Emitter::power`], for choosing lights). Every query takes the path's `time`; static
+//! emitters ignore it.
+
+mod area;
+mod constant;
+mod directional;
+mod point;
 mod sampler;
 
+pub use area::AreaLight;
+pub use constant::ConstantLight;
+pub use directional::DirectionalLight;
+pub use point::PointLight;
 pub use sampler::LightSampler;
 
 use crate::accel::Geometry;
 use crate::geometry::{Vec2, Vec3};
-use crate::sampling::warp;
-use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
-use std::f32::consts::PI;
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
-#[derive(Clone, Debug)]
-pub enum Light {
-    /// Emission from the front side of shape `shape`.
-    Area {
-        shape: u32,
-        radiance: Spectrum,
-    },
-    Point {
-        position: Vec3,
-        intensity: Spectrum,
-    },
-    /// `direction` is the unit direction the light travels.
-    Directional {
-        direction: Vec3,
-        irradiance: Spectrum,
-    },
-    Constant {
-        radiance: Spectrum,
-    },
+/// What every emitter answers. `geometry` gives the shapes an area light lies on.
+pub trait Emitter {
+    /// A Dirac delta in position or direction (point, directional): never hit by a ray, no MIS.
+    fn is_delta(&self) -> bool;
+
+    /// At infinity, seen by every ray that escapes the scene.
+    fn is_environment(&self) -> bool {
+        false
+    }
+
+    /// Sample incident illumination at `ref_p` at `time`.
+    fn sample_li(
+        &self,
+        geometry: &Geometry,
+        ref_p: Vec3,
+        time: f32,
+        wl: &SampledWavelengths,
+        u: Vec2,
+    ) -> Option<LightSample>;
+
+    /// Solid-angle density with which [`Emitter::sample_li`] would produce the direction from
+    /// `ref_p` to the emitter point `p` with normal `n` (area), or any direction (environment).
+    fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32;
+
+    /// Radiance leaving a point of the emitter's surface with shading normal `n` towards `wo`
+    /// (pointing from the surface to the viewer). Zero for emitters without a surface.
+    fn le(&self, _n: Vec3, _wo: Vec3, _wl: &SampledWavelengths) -> SampledSpectrum {
+        SampledSpectrum::ZERO
+    }
+
+    /// Radiance arriving from infinity along `-d` (a ray with direction `d` escaped). Zero for
+    /// emitters that are not environments.
+    fn eval_environment(&self, _d: Vec3, _wl: &SampledWavelengths) -> SampledSpectrum {
+        SampledSpectrum::ZERO
+    }
+
+    /// Approximate emitted power (for choosing lights in proportion to it), in the units of a
+    /// spectrum mean. `scene_radius` is the radius of the scene's bounding sphere.
+    fn power(&self, geometry: &Geometry, scene_radius: f32) -> f32;
 }
 
 /// A sampled emitter point as seen from a reference point.
@@ -59,122 +95,57 @@ pub struct LightSample {
     pub delta: bool,
 }
 
-impl Light {
-    pub fn is_delta(&self) -> bool {
-        matches!(self, Light::Point { .. } | Light::Directional { .. })
-    }
+/// Declares the closed [`Light`] enum and its [`Emitter`] dispatch from one list of arms.
+macro_rules! lights {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        /// All emitters, as a closed enum: static dispatch, no allocation.
+        #[derive(Clone, Debug)]
+        pub enum Light {
+            $($variant($ty)),*
+        }
 
-    /// Sample incident illumination at `ref_p`. `scene_radius` bounds the scene (for directional
-    /// lights' shadow rays and the environment's sampling distance).
-    pub fn sample_li(
-        &self,
-        geometry: &Geometry,
-        ref_p: Vec3,
-        wl: &SampledWavelengths,
-        u: Vec2,
-    ) -> Option<LightSample> {
-        match self {
-            Light::Area { shape, radiance } => {
-                let ds = geometry.shape(*shape).sample_direction(ref_p, u)?;
-                // One-sided: the light must face the reference point.
-                if ds.pdf <= 0.0 || ds.n.dot(ds.wi) >= 0.0 {
-                    return None;
-                }
-                Some(LightSample {
-                    wi: ds.wi,
-                    dist: ds.dist,
-                    p: ds.p,
-                    n: ds.n,
-                    pdf: ds.pdf,
-                    li: radiance.eval(wl),
-                    delta: false,
-                })
+        impl Emitter for Light {
+            #[inline]
+            fn is_delta(&self) -> bool {
+                match self { $(Light::$variant(l) => l.is_delta()),* }
             }
-            Light::Point {
-                position,
-                intensity,
-            } => {
-                let d = *position - ref_p;
-                let dist2 = d.length_squared();
-                if dist2 <= 0.0 {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                Some(LightSample {
-                    wi: d / dist,
-                    dist,
-                    p: *position,
-                    n: Vec3::ZERO,
-                    pdf: 1.0,
-                    li: intensity.eval(wl) / dist2,
-                    delta: true,
-                })
+            #[inline]
+            fn is_environment(&self) -> bool {
+                match self { $(Light::$variant(l) => l.is_environment()),* }
             }
-            Light::Directional {
-                direction,
-                irradiance,
-            } => Some(LightSample {
-                wi: -*direction,
-                dist: f32::INFINITY,
-                p: Vec3::ZERO,
-                n: Vec3::ZERO,
-                pdf: 1.0,
-                li: irradiance.eval(wl),
-                delta: true,
-            }),
-            Light::Constant { radiance } => {
-                let wi = warp::square_to_uniform_sphere(u);
-                Some(LightSample {
-                    wi,
-                    dist: f32::INFINITY,
-                    p: Vec3::ZERO,
-                    n: Vec3::ZERO,
-                    pdf: warp::UNIFORM_SPHERE_PDF,
-                    li: radiance.eval(wl),
-                    delta: false,
-                })
+            #[inline]
+            fn sample_li(
+                &self,
+                geometry: &Geometry,
+                ref_p: Vec3,
+                time: f32,
+                wl: &SampledWavelengths,
+                u: Vec2,
+            ) -> Option<LightSample> {
+                match self { $(Light::$variant(l) => l.sample_li(geometry, ref_p, time, wl, u)),* }
+            }
+            #[inline]
+            fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32 {
+                match self { $(Light::$variant(l) => l.pdf_li(geometry, ref_p, time, p, n)),* }
+            }
+            #[inline]
+            fn le(&self, n: Vec3, wo: Vec3, wl: &SampledWavelengths) -> SampledSpectrum {
+                match self { $(Light::$variant(l) => l.le(n, wo, wl)),* }
+            }
+            #[inline]
+            fn eval_environment(&self, d: Vec3, wl: &SampledWavelengths) -> SampledSpectrum {
+                match self { $(Light::$variant(l) => l.eval_environment(d, wl)),* }
+            }
+            fn power(&self, geometry: &Geometry, scene_radius: f32) -> f32 {
+                match self { $(Light::$variant(l) => l.power(geometry, scene_radius)),* }
             }
         }
-    }
+    };
+}
 
-    /// Solid-angle density with which [`Light::sample_li`] would produce the direction from
-    /// `ref_p` to the emitter point `p` with normal `n` (area), or direction `w` (environment).
-    pub fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
-        match self {
-            Light::Area { shape, .. } => geometry.shape(*shape).pdf_direction(ref_p, p, n),
-            Light::Constant { .. } => warp::UNIFORM_SPHERE_PDF,
-            Light::Point { .. } | Light::Directional { .. } => 0.0,
-        }
-    }
-
-    /// Emitted radiance of an area light at a point with shading normal `n`, seen along `-wo`
-    /// (`wo` points from the surface towards the viewer).
-    #[inline]
-    pub fn le_area(
-        radiance: &Spectrum,
-        n: Vec3,
-        wo: Vec3,
-        wl: &SampledWavelengths,
-    ) -> SampledSpectrum {
-        if n.dot(wo) > 0.0 {
-            radiance.eval(wl)
-        } else {
-            SampledSpectrum::ZERO
-        }
-    }
-
-    /// Approximate emitted power (for choosing lights in proportion to it), in the units of a
-    /// spectrum mean. `scene_radius` is the radius of the scene's bounding sphere.
-    pub fn power(&self, geometry: &Geometry, scene_radius: f32) -> f32 {
-        match self {
-            Light::Area { shape, radiance } => PI * geometry.shape(*shape).area() * radiance.mean(),
-            Light::Point { intensity, .. } => 4.0 * PI * intensity.mean(),
-            Light::Directional { irradiance, .. } => {
-                PI * scene_radius * scene_radius * irradiance.mean()
-            }
-            Light::Constant { radiance } => {
-                4.0 * PI * PI * scene_radius * scene_radius * radiance.mean()
-            }
-        }
-    }
+lights! {
+    Area(AreaLight),
+    Point(PointLight),
+    Directional(DirectionalLight),
+    Constant(ConstantLight),
 }

@@ -7,7 +7,9 @@ use crate::accel::Geometry;
 use crate::bsdf::{self, Bsdf, Diffuse};
 use crate::camera::{self, Camera};
 use crate::geometry::{Mat4, Transform, Vec3};
-use crate::light::{Light, LightSampler};
+use crate::light::{
+    AreaLight, ConstantLight, DirectionalLight, Emitter, Light, LightSampler, PointLight,
+};
 use crate::shape::{self, Disk, Mesh, Shape, ShapeKind, Sphere};
 use crate::spectrum::{PiecewiseLinear, Spectrum};
 use std::collections::HashMap;
@@ -628,55 +630,56 @@ impl Builder<'_> {
             };
             shape_bsdf.push(bsdf);
             shape_light.push(emitter.map(|radiance| {
-                lights.push(Light::Area {
+                lights.push(Light::Area(AreaLight {
                     shape: i as u32,
                     radiance,
-                });
+                }));
                 lights.len() - 1
             }));
             shapes.push(shape);
         }
 
-        let mut env_light = None;
+        let mut env_lights = Vec::new();
         for (i, ed) in desc.emitters.iter().enumerate() {
             let path = format!("emitters[{i}]");
             let light = match ed {
-                EmitterDesc::Point(p) => Light::Point {
+                EmitterDesc::Point(p) => Light::Point(PointLight {
                     position: self.vec3(p.position, &format!("{path}.position"))?,
                     intensity: self.spectrum(
                         &p.intensity,
                         Role::Illuminant,
                         &format!("{path}.intensity"),
                     )?,
-                },
+                }),
                 EmitterDesc::Directional(dl) => {
                     let d = self.vec3(dl.direction, &format!("{path}.direction"))?;
                     self.check(d.length() > 0.0, &format!("{path}.direction"), || {
                         "must not be zero".into()
                     })?;
-                    Light::Directional {
+                    Light::Directional(DirectionalLight {
                         direction: d.normalize(),
                         irradiance: self.spectrum(
                             &dl.irradiance,
                             Role::Illuminant,
                             &format!("{path}.irradiance"),
                         )?,
-                    }
+                    })
                 }
                 EmitterDesc::Constant(cd) => {
-                    if env_light.is_some() {
+                    // Mitsuba allows one environment emitter per scene.
+                    if !env_lights.is_empty() {
                         return Err(
                             self.err(path, "only one `constant` environment emitter is allowed")
                         );
                     }
-                    env_light = Some(lights.len());
-                    Light::Constant {
+                    env_lights.push(lights.len());
+                    Light::Constant(ConstantLight {
                         radiance: self.spectrum(
                             &cd.radiance,
                             Role::Illuminant,
                             &format!("{path}.radiance"),
                         )?,
-                    }
+                    })
                 }
             };
             lights.push(light);
@@ -717,7 +720,7 @@ impl Builder<'_> {
             shape_light,
             lights,
             light_sampler,
-            env_light,
+            env_lights,
             camera,
         })
     }

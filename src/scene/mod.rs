@@ -39,8 +39,8 @@ pub struct Scene {
     pub shape_light: Vec<Option<usize>>,
     pub lights: Vec<Light>,
     pub light_sampler: LightSampler,
-    /// Index of the environment light, if any.
-    pub env_light: Option<usize>,
+    /// Indices of the environment lights (seen by rays that escape the scene).
+    pub env_lights: Vec<usize>,
     pub camera: Camera,
 }
 

@@ -1,0 +1,71 @@
+//! `area`: one-sided emission from a shape's surface, on the side its normal points to.
+//!
+//! ```json
+//! { "type": "rectangle", "emitter": { "type": "area", "radiance": [1, 1, 1] } }
+//! ```
+//! | name | type | default | unit |
+//! |---|---|---|---|
+//! | `radiance` | spectrum (illuminant) | 1 (× D65) | W·m⁻²·sr⁻¹·nm⁻¹ |
+//!
+//! Sampled as the shape samples itself from a point ([`crate::shape::Shape::sample_direction`]);
+//! the front is the side of the sample normal `n` (flip-aware), as Mitsuba's `area`.
+
+use super::{Emitter, LightSample};
+use crate::accel::Geometry;
+use crate::geometry::{Vec2, Vec3};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
+use std::f32::consts::PI;
+
+#[derive(Clone, Debug)]
+pub struct AreaLight {
+    /// Index of the shape that emits.
+    pub shape: u32,
+    pub radiance: Spectrum,
+}
+
+impl Emitter for AreaLight {
+    fn is_delta(&self) -> bool {
+        false
+    }
+
+    fn sample_li(
+        &self,
+        geometry: &Geometry,
+        ref_p: Vec3,
+        _time: f32,
+        wl: &SampledWavelengths,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        let ds = geometry.shape(self.shape).sample_direction(ref_p, u)?;
+        // One-sided: the light must face the reference point.
+        if ds.pdf <= 0.0 || ds.n.dot(ds.wi) >= 0.0 {
+            return None;
+        }
+        Some(LightSample {
+            wi: ds.wi,
+            dist: ds.dist,
+            p: ds.p,
+            n: ds.n,
+            pdf: ds.pdf,
+            li: self.radiance.eval(wl),
+            delta: false,
+        })
+    }
+
+    fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, _time: f32, p: Vec3, n: Vec3) -> f32 {
+        geometry.shape(self.shape).pdf_direction(ref_p, p, n)
+    }
+
+    #[inline]
+    fn le(&self, n: Vec3, wo: Vec3, wl: &SampledWavelengths) -> SampledSpectrum {
+        if n.dot(wo) > 0.0 {
+            self.radiance.eval(wl)
+        } else {
+            SampledSpectrum::ZERO
+        }
+    }
+
+    fn power(&self, geometry: &Geometry, _scene_radius: f32) -> f32 {
+        PI * geometry.shape(self.shape).area() * self.radiance.mean()
+    }
+}

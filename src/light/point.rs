@@ -1,0 +1,62 @@
+//! `point`: an isotropic point light.
+//!
+//! ```json
+//! { "type": "point", "position": [0, 4, 0], "intensity": 10 }
+//! ```
+//! | name | type | default | unit |
+//! |---|---|---|---|
+//! | `position` | [x, y, z] | [0, 0, 0] | m |
+//! | `intensity` | spectrum (illuminant) | 1 (× D65) | W·sr⁻¹·nm⁻¹ |
+//!
+//! A delta light: invisible to camera and BSDF rays, no MIS.
+
+use super::{Emitter, LightSample};
+use crate::accel::Geometry;
+use crate::geometry::{Vec2, Vec3};
+use crate::spectrum::{SampledWavelengths, Spectrum};
+use std::f32::consts::PI;
+
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub position: Vec3,
+    pub intensity: Spectrum,
+}
+
+impl Emitter for PointLight {
+    fn is_delta(&self) -> bool {
+        true
+    }
+
+    fn sample_li(
+        &self,
+        _geometry: &Geometry,
+        ref_p: Vec3,
+        _time: f32,
+        wl: &SampledWavelengths,
+        _u: Vec2,
+    ) -> Option<LightSample> {
+        let d = self.position - ref_p;
+        let dist2 = d.length_squared();
+        if dist2 <= 0.0 {
+            return None;
+        }
+        let dist = dist2.sqrt();
+        Some(LightSample {
+            wi: d / dist,
+            dist,
+            p: self.position,
+            n: Vec3::ZERO,
+            pdf: 1.0,
+            li: self.intensity.eval(wl) / dist2,
+            delta: true,
+        })
+    }
+
+    fn pdf_li(&self, _: &Geometry, _: Vec3, _: f32, _: Vec3, _: Vec3) -> f32 {
+        0.0
+    }
+
+    fn power(&self, _geometry: &Geometry, _scene_radius: f32) -> f32 {
+        4.0 * PI * self.intensity.mean()
+    }
+}
