@@ -11,13 +11,13 @@
 #[path = "rays.rs"]
 mod rays;
 
-use neumann::accel::Geometry;
+use neumann::accel::Aggregate;
 use neumann::geometry::{Ray, Vec3};
 use neumann::shape::{Shape, procedural};
 use rayon::prelude::*;
 use std::time::Instant;
 
-fn throughput(geo: &Geometry, rays: &[(Vec3, Vec3)], passes: usize, shadow: bool) -> (f64, usize) {
+fn throughput(geo: &Aggregate, rays: &[(Vec3, Vec3)], passes: usize, shadow: bool) -> (f64, usize) {
     let mut best = f64::INFINITY;
     let mut hits = 0;
     for _ in 0..passes {
@@ -53,7 +53,7 @@ fn bench(
     for _ in 0..3 {
         let s = shapes();
         let t0 = Instant::now();
-        let g = Geometry::new(s);
+        let g = Aggregate::new(s);
         builds.push(t0.elapsed().as_secs_f64());
         geo = Some(g);
     }
@@ -95,7 +95,7 @@ fn main() {
     let passes = args.get(2).copied().unwrap_or(3);
 
     let cornell = procedural::cornell_box();
-    let b = Geometry::new(procedural::cornell_box()).bounds();
+    let b = Aggregate::new(procedural::cornell_box()).bounds();
     let side = (n as f64).sqrt() as usize;
     let sets = [
         ("incoherent", rays::incoherent(b, n, 1)),

@@ -1,11 +1,11 @@
 //! Ray sets shared by the BVH benchmark and the obvhs comparison (same rays, same order).
 
 use neumann::geometry::{Aabb, Vec3};
-use neumann::sampling::{Sampler, warp};
+use neumann::sampling::{Rng, warp};
 
 /// `n` incoherent rays: origins uniform in `bounds`, directions uniform on the sphere.
 pub fn incoherent(bounds: Aabb, n: usize, seed: u64) -> Vec<(Vec3, Vec3)> {
-    let mut rng = Sampler::from_u64(seed);
+    let mut rng = Rng::from_u64(seed);
     (0..n)
         .map(|_| {
             let u = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d());

@@ -12,7 +12,7 @@
 mod rays;
 
 use glam::Vec3A;
-use neumann::accel::Geometry;
+use neumann::accel::Aggregate;
 use neumann::geometry::{Ray, Vec3};
 use neumann::shape::{Shape, procedural};
 use obvhs::{
@@ -60,7 +60,7 @@ fn main() {
     ];
 
     let t0 = Instant::now();
-    let geo = Geometry::new(vec![Shape::mesh(mesh.clone()).unwrap()]);
+    let geo = Aggregate::new(vec![Shape::mesh(mesh.clone()).unwrap()]);
     let t_ours = t0.elapsed();
     let tris: Vec<Triangle> = mesh
         .indices

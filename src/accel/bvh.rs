@@ -24,9 +24,9 @@
 //! node fetches (perf: ~70 % of samples on node and triangle loads), so fewer levels win until
 //! the box tests dominate.
 
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, Ray};
 use crate::shape::triangle::TriRay;
-use crate::shape::{Shape, ShapeKind, Sphere, disk::DiskFrame};
+use crate::shape::{DiskFrame, PreliminaryIntersection, Primitive, Shape, Sphere};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use std::mem::MaybeUninit;
@@ -36,7 +36,7 @@ pub const BINS: usize = 16;
 /// Largest leaf allowed by the node format's users (a node with more primitives is split).
 pub const MAX_LEAF: usize = 8;
 
-/// Build settings; [`BuildParams::default`] is what [`crate::accel::Geometry::new`] uses.
+/// Build settings; [`BuildParams::default`] is what [`crate::accel::Aggregate::new`] uses.
 /// (On the 1M-triangle benchmark, `traversal_cost` 0.5–3 and `max_leaf` 4–8 all traced within
 /// the measurement noise of each other.)
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,16 +117,14 @@ struct PrimGeom {
 /// Leaf flag in a child's `count`: the leaf holds a sphere or disk (slow path reads `kinds`).
 const MIXED: u32 = 1 << 31;
 
-/// Raw closest hit: which primitive, where on the ray, barycentrics for triangles.
+/// The closest hit during traversal: where on the ray, barycentrics, and the primitive's
+/// position in the BVH's own (leaf-ordered) arrays.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RawHit {
-    pub t: f32,
-    pub b1: f32,
-    pub b2: f32,
-    pub shape: u32,
-    pub prim: u32,
-    /// Position of the primitive in the BVH's own (leaf-ordered) array.
-    pub slot: u32,
+struct RawHit {
+    t: f32,
+    b1: f32,
+    b2: f32,
+    slot: u32,
 }
 
 /// Size and quality figures of a built BVH.
@@ -486,76 +484,65 @@ fn sah_cost(node: &Node, bounds: Aabb, ct: f32) -> f32 {
     }
 }
 
-/// The BVH's primitive records, in shape order: one per non-degenerate triangle, sphere, disk.
+/// The BVH's primitive records, in shape order: what each shape hands over
+/// ([`Shape::primitive`]: one per non-degenerate triangle, sphere, disk), packed.
 fn gather_prims(shapes: &[Shape]) -> Vec<Prim> {
+    let pack = |shape: u32, index: u32, p: Primitive| match p {
+        Primitive::Triangle([p0, p1, p2]) => Prim {
+            a: p0.to_array(),
+            shape,
+            b: p1.to_array(),
+            index,
+            c: p2.to_array(),
+            kind: KIND_TRIANGLE,
+        },
+        Primitive::Sphere { center, radius } => Prim {
+            a: center.to_array(),
+            shape,
+            b: [radius, 0.0, 0.0],
+            index,
+            c: [0.0; 3],
+            kind: KIND_SPHERE,
+        },
+        Primitive::Disk { center, n, radius2 } => Prim {
+            a: center.to_array(),
+            shape,
+            b: n.to_array(),
+            index,
+            c: [radius2, 0.0, 0.0],
+            kind: KIND_DISK,
+        },
+    };
     let mut prims = Vec::new();
     for (si, s) in shapes.iter().enumerate() {
         let shape = si as u32;
-        match (s.kind(), &s.cache) {
-            (ShapeKind::Sphere(sp), _) => prims.push(Prim {
-                a: sp.center.to_array(),
-                shape,
-                b: [sp.radius, 0.0, 0.0],
-                index: 0,
-                c: [0.0; 3],
-                kind: KIND_SPHERE,
-            }),
-            (ShapeKind::Disk(_), crate::shape::ShapeCache::Disk(f)) => prims.push(Prim {
-                a: f.center.to_array(),
-                shape,
-                b: f.n.to_array(),
-                index: 0,
-                c: [f.radius * f.radius, 0.0, 0.0],
-                kind: KIND_DISK,
-            }),
-            (ShapeKind::Mesh(m), _) => {
-                let tri = |i: usize| {
-                    let [p0, p1, p2] = m.triangle(i);
-                    // Exactly degenerate triangles can never be hit: leave them out.
-                    (p1 - p0).cross(p2 - p0).length_squared() > 0.0
-                };
-                let keep: Vec<u32> = if m.indices.len() > 1 << 16 {
-                    (0..m.indices.len())
-                        .into_par_iter()
-                        .filter(|&i| tri(i))
-                        .map(|i| i as u32)
-                        .collect()
-                } else {
-                    (0..m.indices.len())
-                        .filter(|&i| tri(i))
-                        .map(|i| i as u32)
-                        .collect()
-                };
-                prims.par_extend(keep.par_iter().map(|&i| {
-                    let [p0, p1, p2] = m.triangle(i as usize);
-                    Prim {
-                        a: p0.to_array(),
-                        shape,
-                        b: p1.to_array(),
-                        index: i,
-                        c: p2.to_array(),
-                        kind: KIND_TRIANGLE,
-                    }
-                }));
-            }
-            _ => unreachable!("shape cache matches its kind by construction"),
+        let n = s.primitive_count();
+        let get = |i: usize| s.primitive(i).map(|p| pack(shape, i as u32, p));
+        if n > 1 << 16 {
+            prims.par_extend((0..n).into_par_iter().filter_map(get));
+        } else {
+            prims.extend((0..n).filter_map(get));
         }
     }
     prims
 }
 
+/// The bounds a shape gives for a packed primitive.
 fn prim_bounds(p: &Prim) -> Aabb {
     let (a, b, c) = (Vec3::from(p.a), Vec3::from(p.b), Vec3::from(p.c));
     match p.kind {
-        KIND_TRIANGLE => Aabb::from_point(a).grow(b).grow(c),
-        KIND_SPHERE => Aabb::new(a - Vec3::splat(b.x), a + Vec3::splat(b.x)),
-        _ => {
-            // Disk of radius r, normal n: half-extent r·sqrt(1 − n_i²) per axis.
-            let r = c.x.sqrt();
-            let e = (Vec3::ONE - b * b).max(Vec3::ZERO).map(f32::sqrt) * r;
-            Aabb::new(a - e, a + e)
-        }
+        KIND_TRIANGLE => Primitive::Triangle([a, b, c]),
+        KIND_SPHERE => Primitive::Sphere {
+            center: a,
+            radius: b.x,
+        },
+        _ => Primitive::Disk {
+            center: a,
+            n: b,
+            radius2: c.x,
+        },
     }
+    .bounds()
 }
 
 /// Per-ray constants of the traversal.
@@ -744,23 +731,18 @@ impl Bvh {
         self.bounds
     }
 
-    /// The pre-gathered vertices of the triangle in `slot` ([`RawHit::slot`]).
-    #[inline]
-    pub(crate) fn triangle(&self, slot: u32) -> [Vec3; 3] {
-        self.geom[slot as usize].p.map(Vec3::from)
-    }
-
     pub fn stats(&self) -> BvhStats {
         self.stats
     }
 
-    /// Closest hit with `0 < t < t_max` along `o + t d`.
+    /// Closest hit with `0 < t < t_max` along `ray.o + t ray.d` (the static BVH ignores
+    /// `ray.time`).
     #[inline]
-    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<RawHit> {
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
         if self.geom.is_empty() {
             return None;
         }
-        let r = RayCtx::new(o, d);
+        let r = RayCtx::new(ray.o, ray.d);
         if !r.hit_box(&self.bounds, t_max) {
             return None;
         }
@@ -776,18 +758,26 @@ impl Bvh {
             (true, true, true) => self.traverse::<false, true, true, true>(&r, t_max),
         };
         found.then(|| {
-            let (shape, prim) = self.ids[hit.slot as usize];
-            RawHit { shape, prim, ..hit }
+            let slot = hit.slot as usize;
+            let (shape, prim) = self.ids[slot];
+            PreliminaryIntersection {
+                t: hit.t,
+                b1: hit.b1,
+                b2: hit.b2,
+                shape,
+                prim,
+                tri: self.geom[slot].p.map(Vec3::from),
+            }
         })
     }
 
-    /// Any hit with `0 < t < t_max` along `o + t d`.
+    /// Any hit with `0 < t < t_max` along `ray.o + t ray.d`.
     #[inline]
-    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         if self.geom.is_empty() {
             return false;
         }
-        let r = RayCtx::new(o, d);
+        let r = RayCtx::new(ray.o, ray.d);
         if !r.hit_box(&self.bounds, t_max) {
             return false;
         }
@@ -824,8 +814,6 @@ impl Bvh {
             t: t_max,
             b1: 0.0,
             b2: 0.0,
-            shape: u32::MAX,
-            prim: u32::MAX,
             slot: u32::MAX,
         };
         let mut found = false;
@@ -902,8 +890,6 @@ impl Bvh {
                             t,
                             b1,
                             b2,
-                            shape: u32::MAX,
-                            prim: u32::MAX,
                             slot: (first + k) as u32,
                         };
                         if ANY {

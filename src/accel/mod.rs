@@ -1,23 +1,30 @@
-//! Ray-tracing acceleration: all shapes of a scene in one BVH, and the hit records it returns.
+//! Ray-tracing acceleration: all shapes of a scene in one BVH (the [`Aggregate`]).
 //!
 //! # Contract
 //! ```text
-//! let geo = Geometry::new(shapes);                  // builds the BVH in parallel (rayon)
-//! geo.intersect(&ray, t_max) -> Option<Intersection>  // closest hit with 0 < t < t_max
-//! geo.occluded(&ray, t_max) -> bool                   // any hit with 0 < t < t_max, early exit
-//! geo.shape(i) -> &Shape;  geo.bounds() -> Aabb;  geo.shapes() -> &[Shape]
+//! let agg = Aggregate::new(shapes);                         // builds the BVH in parallel (rayon)
+//! agg.intersect(&ray, t_max) -> Option<SurfaceInteraction>  // closest hit with 0 < t < t_max
+//! agg.intersect_preliminary(&ray, t_max) -> Option<PreliminaryIntersection>
+//! agg.occluded(&ray, t_max) -> bool                         // any hit, early exit
+//! agg.shape(i) -> &Shape;  agg.bounds() -> Aabb;  agg.shapes() -> &[Shape]
 //! ```
 //! * `t` is measured in units of `ray.d`, which need not be unit length.
+//! * The aggregate depends on shapes, never the reverse: each shape hands it its primitives
+//!   ([`Shape::primitive`]: a triangle's vertices, a sphere, a disk) to bound and intersect, and
+//!   turns the closest [`PreliminaryIntersection`] into a [`SurfaceInteraction`]
+//!   ([`Shape::compute_surface_interaction`]).
 //! * **`t_min` is 0, strictly excluded.** Rays leaving a surface must start at
-//!   [`Intersection::spawn_origin`]`(d)`, pushed off by the hit's own error bound
-//!   [`Intersection::offset`]; the tests check that such a ray never re-hits the surface it left
+//!   [`SurfaceInteraction::spawn_origin`]`(d)`, pushed off by the hit's own error bound
+//!   [`SurfaceInteraction::offset`]; the tests check that such a ray never re-hits the surface it left
 //!   (triangles, spheres from inside and outside, disks, at coordinates up to 10⁴), and that near
 //!   a sharp convex mesh edge it starts beyond the plane of the adjacent face only within a few
 //!   ulps of the edge. For a shadow ray to a point at distance `dist` along a unit direction,
 //!   pass `t_max = dist · (1 − ShadowEpsilon)` as Mitsuba does (`ShadowEpsilon = 10 ·
 //!   RAY_EPSILON`), with the far end offset too if it lies on a surface.
-//! * [`Intersection`] normals follow the [`crate::shape`] conventions (flip-aware, independent of
-//!   the ray's side); `shape` is the index into the `Vec<Shape>` given to [`Geometry::new`].
+//! * [`SurfaceInteraction`] normals follow the [`crate::shape`] conventions (flip-aware,
+//!   independent of the ray's side); `shape` is the index into the `Vec<Shape>` given to
+//!   [`Aggregate::new`].
+//! * Rays carry a time; the static BVH ignores it (see *Motion blur* below).
 //!
 //! # Structure (see [`bvh`])
 //! A binary BVH built with binned SAH (top levels split in parallel with `rayon::join`, large
@@ -56,84 +63,43 @@ pub mod bvh;
 pub use bvh::{BuildParams, Bvh, BvhStats};
 
 use crate::geometry::{Aabb, Ray};
-use crate::shape::{Shape, ShapeCache, ShapeKind, triangle};
-use glam::{Vec2, Vec3};
-
-/// A ray–surface hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Intersection {
-    /// Ray parameter of the hit, in units of `ray.d`.
-    pub t: f32,
-    pub p: Vec3,
-    /// Unit geometric normal, flip-aware.
-    pub ng: Vec3,
-    /// Unit shading normal (interpolated vertex normal, or `ng`), flip-aware.
-    pub ns: Vec3,
-    /// ∂p/∂u of the shape's parameterisation (not normalised).
-    pub dpdu: Vec3,
-    pub uv: Vec2,
-    /// Index of the shape in the list given to [`Geometry::new`].
-    pub shape: u32,
-    /// Triangle index within a mesh; 0 for spheres and disks.
-    pub prim: u32,
-    /// How far along `ng` a ray leaving the hit must start so that it cannot re-hit the surface:
-    /// for triangles a bound on the floating-point error of `p` (pbrt-v4 §6.8.6, with the
-    /// conservative `t > δt` test of the intersector), for spheres and disks
-    /// [`crate::geometry::surface_epsilon`].
-    pub offset: f32,
-}
-
-impl Intersection {
-    /// Origin of a ray leaving this hit in direction `d`
-    /// ([`crate::geometry::offset_ray_origin`] with this hit's `offset`).
-    #[inline]
-    pub fn spawn_origin(&self, d: Vec3) -> Vec3 {
-        crate::geometry::offset_ray_origin(self.p, self.ng, d, self.offset)
-    }
-}
+use crate::shape::{PreliminaryIntersection, Shape, SurfaceInteraction};
 
 /// The immutable, traceable geometry of a scene: its shapes and their BVH. `Sync`.
-pub struct Geometry {
+pub struct Aggregate {
     shapes: Vec<Shape>,
     bvh: Bvh,
 }
 
-impl Geometry {
+impl Aggregate {
     /// Build the BVH over all shapes (in parallel on the rayon pool).
-    pub fn new(shapes: Vec<Shape>) -> Geometry {
+    pub fn new(shapes: Vec<Shape>) -> Aggregate {
         Self::with_params(shapes, &BuildParams::default())
     }
 
-    /// [`Geometry::new`] with explicit BVH build settings (for tuning and benchmarks).
-    pub fn with_params(shapes: Vec<Shape>, params: &BuildParams) -> Geometry {
+    /// [`Aggregate::new`] with explicit BVH build settings (for tuning and benchmarks).
+    pub fn with_params(shapes: Vec<Shape>, params: &BuildParams) -> Aggregate {
         let bvh = Bvh::build_with(&shapes, params);
-        Geometry { shapes, bvh }
+        Aggregate { shapes, bvh }
     }
 
-    /// Closest hit with `0 < t < t_max`.
+    /// Closest hit with `0 < t < t_max`, with its surface data.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Intersection> {
-        let h = self.bvh.intersect(ray.o, ray.d, t_max)?;
-        let shape = &self.shapes[h.shape as usize];
-        let mut it = match (shape.kind(), &shape.cache) {
-            (ShapeKind::Mesh(m), _) => {
-                triangle::interaction(m, h.prim, self.bvh.triangle(h.slot), h.t, h.b1, h.b2)
-            }
-            (ShapeKind::Sphere(s), _) => s.interaction(ray.o, ray.d, h.t),
-            (ShapeKind::Disk(d), ShapeCache::Disk(f)) => {
-                f.interaction(d.flip_normals, ray.o, ray.d, h.t)
-            }
-            _ => unreachable!("shape cache matches its kind by construction"),
-        };
-        it.shape = h.shape;
-        it.prim = h.prim;
-        Some(it)
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceInteraction> {
+        let hit = self.bvh.intersect(ray, t_max)?;
+        Some(self.shapes[hit.shape as usize].compute_surface_interaction(ray, &hit))
+    }
+
+    /// Closest hit with `0 < t < t_max`, without surface data.
+    #[inline]
+    pub fn intersect_preliminary(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
+        self.bvh.intersect(ray, t_max)
     }
 
     /// Whether anything is hit with `0 < t < t_max` (any hit, early exit).
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.bvh.occluded(ray.o, ray.d, t_max)
+        self.bvh.occluded(ray, t_max)
     }
 
     #[inline]

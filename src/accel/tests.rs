@@ -1,40 +1,22 @@
 //! Tests of the acceleration structure: the BVH must agree exactly with brute force.
 
 use super::*;
+use crate::geometry::Vec3;
 use crate::geometry::{Mat4, Transform};
-use crate::sampling::{Sampler, warp};
-use crate::shape::disk::DiskFrame;
-use crate::shape::triangle::TriRay;
-use crate::shape::{Disk, Mesh, Sphere, procedural};
+use crate::sampling::{Rng, warp};
+use crate::shape::{Disk, Mesh, Shape, ShapeKind, procedural};
 
-/// Closest hit by testing every primitive: `(t, shape, prim)`.
+/// Closest hit by testing every primitive each shape hands over: `(t, shape, prim)`.
 fn brute_force(shapes: &[Shape], o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, u32, u32)> {
-    let tri = TriRay::new(o, d);
     let mut best: Option<(f32, u32, u32)> = None;
     let mut closest = t_max;
     for (si, s) in shapes.iter().enumerate() {
-        let mut consider = |t: Option<f32>, prim: u32| {
-            if let Some(t) = t.filter(|&t| t < closest) {
+        for i in 0..s.primitive_count() {
+            let Some(prim) = s.primitive(i) else { continue };
+            if let Some((t, _, _)) = prim.intersect(o, d, t_max).filter(|h| h.0 < closest) {
                 closest = t;
-                best = Some((t, si as u32, prim));
+                best = Some((t, si as u32, i as u32));
             }
-        };
-        match (s.kind(), &s.cache) {
-            (ShapeKind::Sphere(sp), _) => {
-                consider(Sphere::intersect(sp.center, sp.radius, o, d, t_max), 0)
-            }
-            (ShapeKind::Disk(_), ShapeCache::Disk(f)) => consider(
-                DiskFrame::intersect(f.center, f.n, f.radius * f.radius, o, d, t_max),
-                0,
-            ),
-            (ShapeKind::Mesh(m), _) => {
-                for i in 0..m.indices.len() {
-                    let [p0, p1, p2] = m.triangle(i);
-                    let h = tri.intersect(&p0.to_array(), &p1.to_array(), &p2.to_array(), t_max);
-                    consider(h.map(|h| h.0), i as u32);
-                }
-            }
-            _ => unreachable!(),
         }
     }
     best
@@ -42,7 +24,7 @@ fn brute_force(shapes: &[Shape], o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, u
 
 /// A random soup of triangles of mixed sizes, some spheres and disks, in a unit-ish cube.
 fn random_scene(seed: u64, tris: usize) -> Vec<Shape> {
-    let mut rng = Sampler::from_u64(seed);
+    let mut rng = Rng::from_u64(seed);
     let mut v3 = |s: f32| Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * s;
     let mut positions = Vec::new();
     let mut indices = Vec::new();
@@ -81,7 +63,7 @@ fn random_scene(seed: u64, tris: usize) -> Vec<Shape> {
     shapes
 }
 
-fn random_ray(rng: &mut Sampler) -> (Vec3, Vec3) {
+fn random_ray(rng: &mut Rng) -> (Vec3, Vec3) {
     let o = (Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 2.0 - Vec3::ONE) * 1.5;
     let mut d = warp::square_to_uniform_sphere(rng.next_2d());
     // Some axis-aligned and axis-parallel directions (zero components in the slab test).
@@ -98,8 +80,8 @@ fn random_ray(rng: &mut Sampler) -> (Vec3, Vec3) {
 fn bvh_matches_brute_force_on_random_scenes() {
     for seed in 0..3 {
         let shapes = random_scene(seed, 3000);
-        let geo = Geometry::new(shapes.clone());
-        let mut rng = Sampler::from_u64(100 + seed);
+        let geo = Aggregate::new(shapes.clone());
+        let mut rng = Rng::from_u64(100 + seed);
         let mut hits = 0;
         for _ in 0..3000 {
             let (o, d) = random_ray(&mut rng);
@@ -134,7 +116,7 @@ fn bvh_matches_brute_force_on_random_scenes() {
 #[test]
 fn bvh_handles_degenerate_inputs() {
     // Empty scene.
-    let geo = Geometry::new(vec![]);
+    let geo = Aggregate::new(vec![]);
     assert!(
         geo.intersect(&Ray::new(Vec3::ZERO, Vec3::Z), f32::INFINITY)
             .is_none()
@@ -142,7 +124,7 @@ fn bvh_handles_degenerate_inputs() {
     assert!(!geo.occluded(&Ray::new(Vec3::ZERO, Vec3::Z), f32::INFINITY));
     assert!(geo.bounds().is_empty());
     // One triangle: the root is a leaf.
-    let geo = Geometry::new(vec![
+    let geo = Aggregate::new(vec![
         Shape::mesh(Mesh::rectangle(&Transform::IDENTITY)).unwrap(),
     ]);
     let it = geo
@@ -163,9 +145,9 @@ fn bvh_handles_degenerate_inputs() {
         m.indices.push([3 * k, 3 * k + 1, 3 * k + 2]);
     }
     let shapes = vec![Shape::mesh(m).unwrap()];
-    let geo = Geometry::new(shapes.clone());
+    let geo = Aggregate::new(shapes.clone());
     assert!(geo.bvh().stats().max_leaf_size as usize <= bvh::MAX_LEAF);
-    let mut rng = Sampler::from_u64(9);
+    let mut rng = Rng::from_u64(9);
     for _ in 0..500 {
         let o = Vec3::new(rng.next_1d() - 0.5, rng.next_1d() - 0.5, 5.0);
         let d = Vec3::new(rng.next_1d() - 0.5, rng.next_1d() - 0.5, -1.0);
@@ -176,7 +158,7 @@ fn bvh_handles_degenerate_inputs() {
     // Degenerate (zero-area) triangles are left out and never hit.
     let mut m = Mesh::rectangle(&Transform::IDENTITY);
     m.indices.push([0, 0, 1]);
-    let geo = Geometry::new(vec![Shape::mesh(m).unwrap()]);
+    let geo = Aggregate::new(vec![Shape::mesh(m).unwrap()]);
     assert_eq!(geo.bvh().stats().primitives, 2);
 }
 
@@ -186,8 +168,8 @@ fn closed_mesh_is_watertight() {
     // exactly at its vertices (where 6 triangles meet).
     let m = procedural::displaced_sphere(24, 3);
     let verts = m.positions.clone();
-    let geo = Geometry::new(vec![Shape::mesh(m).unwrap()]);
-    let mut rng = Sampler::from_u64(4);
+    let geo = Aggregate::new(vec![Shape::mesh(m).unwrap()]);
+    let mut rng = Rng::from_u64(4);
     for o in [Vec3::ZERO, Vec3::new(0.1, -0.2, 0.05)] {
         for i in 0..20_000 {
             let d = if i % 2 == 0 {
@@ -211,7 +193,7 @@ fn intersection_reports_shape_and_prim_indices() {
         shapes.iter().map(|s| s.primitive_count()).sum::<usize>(),
         36
     );
-    let geo = Geometry::new(shapes);
+    let geo = Aggregate::new(shapes);
     // Straight up from the floor's centre hits the light (shape 7) before the ceiling.
     let it = geo
         .intersect(&Ray::new(Vec3::new(0.0, -0.5, 0.0), Vec3::Y), f32::INFINITY)
@@ -235,6 +217,6 @@ fn intersection_reports_shape_and_prim_indices() {
 #[test]
 fn geometry_is_send_and_sync() {
     fn check<T: Send + Sync>() {}
-    check::<Geometry>();
+    check::<Aggregate>();
     check::<Shape>();
 }

@@ -8,7 +8,7 @@
 //! Significance: 0.01 over the whole suite, Bonferroni-corrected by [`CHI2_RUNS`].
 
 use super::BsdfSample;
-use crate::sampling::Sampler;
+use crate::sampling::Rng;
 use crate::spectrum::SampledSpectrum;
 use glam::{Vec2, Vec3};
 use std::f64::consts::PI;
@@ -200,7 +200,7 @@ fn cell_of(w: Vec3, n_theta: usize, n_phi: usize) -> usize {
 /// claimed solid-angle density.
 pub fn chi2_test(
     cfg: &Chi2Config,
-    mut sample: impl FnMut(&mut Sampler) -> Option<Vec3>,
+    mut sample: impl FnMut(&mut Rng) -> Option<Vec3>,
     pdf: impl Fn(Vec3) -> f32,
 ) -> Chi2Result {
     let (nt, np) = (cfg.n_theta, cfg.n_phi);
@@ -213,7 +213,7 @@ pub fn chi2_test(
     let integral = expected.iter().sum::<f64>() / n;
     let t_int = t0.elapsed().as_secs_f64();
     let mut observed = vec![0.0f64; nt * np];
-    let mut rng = Sampler::from_u64(cfg.seed);
+    let mut rng = Rng::from_u64(cfg.seed);
     let mut failed = 0.0;
     for _ in 0..cfg.samples {
         match sample(&mut rng) {
@@ -293,7 +293,7 @@ pub fn chi2_test(
 pub fn assert_chi2(
     name: &str,
     cfg: &Chi2Config,
-    sample: impl FnMut(&mut Sampler) -> Option<Vec3>,
+    sample: impl FnMut(&mut Rng) -> Option<Vec3>,
     pdf: impl Fn(Vec3) -> f32,
 ) -> Chi2Result {
     // A seed of its own per named run (FNV-1a of the name), still deterministic.
@@ -339,7 +339,7 @@ pub fn check_sample_consistency(
     pdf: impl Fn(Vec3) -> f32,
     eval_pdf: impl Fn(Vec3) -> (SampledSpectrum, f32),
 ) {
-    let mut rng = Sampler::from_u64(0xc0ffee);
+    let mut rng = Rng::from_u64(0xc0ffee);
     let mut valid = 0;
     let close = |a: f32, b: f32, tol: f32| (a - b).abs() <= tol * a.abs().max(b.abs()) + 1e-30;
     for _ in 0..n {
@@ -575,7 +575,7 @@ mod bench {
                 }),
             ),
         ] {
-            let mut rng = Sampler::from_u64(1);
+            let mut rng = Rng::from_u64(1);
             let n = 1_000_000;
             let t = std::time::Instant::now();
             let mut acc = 0.0;

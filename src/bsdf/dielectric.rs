@@ -95,7 +95,7 @@ mod tests {
     use super::*;
     use crate::bsdf::ior::{dielectric_preset, sellmeier_preset};
     use crate::geometry::Frame;
-    use crate::sampling::Sampler;
+    use crate::sampling::Rng;
 
     fn glass(eta: f32) -> Dielectric {
         Dielectric {
@@ -119,7 +119,7 @@ mod tests {
         let wl = SampledWavelengths::fixed([500.0; 4]);
         let eta = b.eta(&wl);
         assert!((eta - 1.50418).abs() < 5e-6);
-        let mut rng = Sampler::from_u64(5);
+        let mut rng = Rng::from_u64(5);
         for cos in [0.95f32, 0.6, 0.2, -0.95, -0.8, -0.7, -0.2] {
             let wi = Vec3::new((1.0 - cos * cos).sqrt(), 0.0, cos);
             let f = fresnel_dielectric(cos, eta).f;

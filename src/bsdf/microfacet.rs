@@ -331,7 +331,7 @@ pub fn walter_sampling_scale(cos_theta_i: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::Sampler;
+    use crate::sampling::Rng;
 
     #[test]
     fn erf_family_matches_reference_values() {
@@ -407,7 +407,7 @@ mod tests {
 
     #[test]
     fn sampled_normals_are_valid() {
-        let mut rng = Sampler::from_u64(7);
+        let mut rng = Rng::from_u64(7);
         for kind in [
             MicrofacetDistribution::Beckmann,
             MicrofacetDistribution::Ggx,

@@ -159,7 +159,7 @@ pub fn cos_theta(w: Vec3) -> f32 {
 mod tests {
     use super::*;
     use crate::bsdf::chi2::{self, Chi2Config};
-    use crate::sampling::{Sampler, warp};
+    use crate::sampling::{Rng, warp};
     use crate::spectrum::Spectrum;
 
     fn diffuse() -> Bsdf {
@@ -176,7 +176,7 @@ mod tests {
             let r = chi2::assert_chi2(
                 &format!("diffuse wi={wi}"),
                 &Chi2Config::default(),
-                |rng: &mut Sampler| {
+                |rng: &mut Rng| {
                     b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
                         .map(|s| s.wo)
                 },
@@ -200,7 +200,7 @@ mod tests {
                 |wo| b.eval_pdf(&wl, wi, wo),
             );
         }
-        let mut rng = Sampler::from_u64(1);
+        let mut rng = Rng::from_u64(1);
         for _ in 0..100 {
             let wi = warp::square_to_cosine_hemisphere(rng.next_2d());
             let wo = warp::square_to_cosine_hemisphere(rng.next_2d());

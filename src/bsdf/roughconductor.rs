@@ -135,7 +135,7 @@ mod tests {
     use super::*;
     use crate::bsdf::chi2::{self, Chi2Config};
     use crate::bsdf::ior::conductor_preset;
-    use crate::sampling::Sampler;
+    use crate::sampling::Rng;
 
     pub(crate) fn rough(
         distribution: MicrofacetDistribution,
@@ -180,7 +180,7 @@ mod tests {
                 chi2::assert_chi2(
                     &name,
                     &Chi2Config::default(),
-                    |rng: &mut Sampler| {
+                    |rng: &mut Rng| {
                         b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
                             .map(|s| s.wo)
                     },
@@ -237,7 +237,7 @@ mod tests {
     #[test]
     fn eval_is_reciprocal() {
         let wl = SampledWavelengths::fixed([450.0, 550.0, 650.0, 750.0]);
-        let mut rng = Sampler::from_u64(3);
+        let mut rng = Rng::from_u64(3);
         for kind in [
             MicrofacetDistribution::Beckmann,
             MicrofacetDistribution::Ggx,
@@ -303,7 +303,7 @@ mod tests {
                 let wi = Vec3::new(t.sin(), 0.0, t.cos());
                 let mass = chi2::integrate_sphere(|wo| b.pdf(&wl, wi, wo) as f64);
                 assert!(mass <= 1.0 + 1e-3 && mass > 0.7, "{kind:?} {alpha}: {mass}");
-                let mut rng = Sampler::from_u64(11);
+                let mut rng = Rng::from_u64(11);
                 let n = 200_000;
                 let (mut sum, mut valid) = (0.0f64, 0usize);
                 for _ in 0..n {
@@ -363,7 +363,7 @@ mod tests {
         };
         let d = b.distr();
         let wi = chi2::incident_directions(false)[2];
-        let sample = |rng: &mut Sampler| {
+        let sample = |rng: &mut Rng| {
             b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
                 .map(|s| s.wo)
         };

@@ -227,7 +227,7 @@ mod tests {
     use super::*;
     use crate::bsdf::chi2::{self, Chi2Config};
     use crate::bsdf::ior::sellmeier_preset;
-    use crate::sampling::Sampler;
+    use crate::sampling::Rng;
 
     fn rough(
         distribution: MicrofacetDistribution,
@@ -267,7 +267,7 @@ mod tests {
                 chi2::assert_chi2(
                     &name,
                     &Chi2Config::default(),
-                    |rng: &mut Sampler| {
+                    |rng: &mut Rng| {
                         b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
                             .map(|s| s.wo)
                     },
@@ -328,7 +328,7 @@ mod tests {
     #[test]
     fn generalised_reciprocity() {
         let wl = SampledWavelengths::fixed([550.0; 4]);
-        let mut rng = Sampler::from_u64(9);
+        let mut rng = Rng::from_u64(9);
         for kind in [
             MicrofacetDistribution::Beckmann,
             MicrofacetDistribution::Ggx,
@@ -389,7 +389,7 @@ mod tests {
             {
                 let b = rough(kind, alpha, alpha, true);
                 let wi = Vec3::new((1.0f32 - cos * cos).sqrt(), 0.0, cos);
-                let mut rng = Sampler::from_u64(21);
+                let mut rng = Rng::from_u64(21);
                 let n = 200_000;
                 let (mut energy, mut refl) = (0.0f64, 0.0f64);
                 for _ in 0..n {

@@ -8,8 +8,22 @@
 //! Camera-local axes: +x = left, +y = up, +z = forward (Mitsuba's `look_at`); row 0 is the top of
 //! the image and the image is not mirrored. Rays start on the near plane.
 
-use crate::geometry::{Ray, Transform, Vec2, Vec3};
-use crate::sampling::warp;
+use crate::geometry::{Ray, Transform, UVec2, Vec2, Vec3};
+use crate::sampling::{Sampler, warp};
+
+/// Everything a camera ray is generated from: one point of the pixel × lens × time × wavelength
+/// domain of Kajiya's `L(x, ω, λ, t)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSample {
+    /// Continuous film position in pixels ((0, 0) = the top-left corner of the image).
+    pub p_film: Vec2,
+    /// Point on the unit square mapped to the aperture (unused by a pinhole).
+    pub u_lens: Vec2,
+    /// Scene time, in the shutter interval.
+    pub time: f32,
+    /// The number the wavelengths are drawn from (see [`crate::spectrum::SampledWavelengths`]).
+    pub u_wavelength: f32,
+}
 
 /// Which image axis `fov` spans.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -107,10 +121,43 @@ impl Camera {
         self.aperture_radius > 0.0
     }
 
-    /// The camera ray through continuous film position `pos` (pixels; (0,0) = top-left corner),
-    /// with `u_lens` on the aperture. Returns the ray (origin on the near plane) and its extent.
+    /// The shutter is open for a non-zero interval: camera samples draw a time.
+    pub fn needs_time_sample(&self) -> bool {
+        self.shutter_close > self.shutter_open
+    }
+
+    /// The camera sample of `pixel` from the sampler's next dimensions. The one place their
+    /// order is decided (as Mitsuba's sensor): film position (2D), wavelengths (1D), then the
+    /// lens (2D) for a thin lens and the time (1D) when the shutter is open; a pinhole with a
+    /// closed shutter draws neither, so a static scene pays nothing for time.
     #[inline]
-    pub fn generate_ray(&self, pos: Vec2, u_lens: Vec2) -> (Ray, f32) {
+    pub fn sample(&self, pixel: UVec2, sampler: &mut impl Sampler) -> CameraSample {
+        let p_film = Vec2::new(pixel.x as f32, pixel.y as f32) + sampler.next_2d();
+        let u_wavelength = sampler.next_1d();
+        let u_lens = if self.needs_lens_sample() {
+            sampler.next_2d()
+        } else {
+            Vec2::ZERO
+        };
+        let time = if self.needs_time_sample() {
+            let u = sampler.next_1d();
+            self.shutter_open + u * (self.shutter_close - self.shutter_open)
+        } else {
+            self.shutter_open
+        };
+        CameraSample {
+            p_film,
+            u_lens,
+            time,
+            u_wavelength,
+        }
+    }
+
+    /// The camera ray of `cs`: through its film position, from its point on the aperture, at its
+    /// time. Returns the ray (origin on the near plane) and its extent.
+    #[inline]
+    pub fn generate_ray(&self, cs: &CameraSample) -> (Ray, f32) {
+        let (pos, u_lens) = (cs.p_film, cs.u_lens);
         let u = pos.x / self.width as f32;
         let v = pos.y / self.height as f32;
         // Local +x is "left", so image-right is −x.
@@ -136,13 +183,29 @@ impl Camera {
             .point(o_local + d_local * (self.near_clip * inv_z));
         let d = self.to_world.vector(d_local).normalize();
         let t_max = (self.far_clip - self.near_clip) * inv_z;
-        (Ray::new(o, d), t_max)
+        (
+            Ray {
+                o,
+                d,
+                time: cs.time,
+            },
+            t_max,
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn at(p_film: Vec2, u_lens: Vec2) -> CameraSample {
+        CameraSample {
+            p_film,
+            u_lens,
+            time: 0.0,
+            u_wavelength: 0.5,
+        }
+    }
 
     #[test]
     fn fov_axes() {
@@ -161,13 +224,55 @@ mod tests {
         // Looking down −z from +z with up +y: world +x must appear on the right, +y at the top.
         let t = Transform::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).unwrap();
         let cam = Camera::new(t, 64, 64, 40f32.to_radians(), 0.01, 1e4, 0.0, 0.0);
-        let (r, _) = cam.generate_ray(Vec2::new(63.5, 32.0), Vec2::ZERO);
+        let (r, _) = cam.generate_ray(&at(Vec2::new(63.5, 32.0), Vec2::ZERO));
         assert!(r.d.x > 0.0, "right column must look towards +x: {:?}", r.d);
-        let (r, _) = cam.generate_ray(Vec2::new(32.0, 0.5), Vec2::ZERO);
+        let (r, _) = cam.generate_ray(&at(Vec2::new(32.0, 0.5), Vec2::ZERO));
         assert!(r.d.y > 0.0, "top row must look towards +y: {:?}", r.d);
-        let (r, _) = cam.generate_ray(Vec2::new(32.0, 32.0), Vec2::ZERO);
+        let (r, _) = cam.generate_ray(&at(Vec2::new(32.0, 32.0), Vec2::ZERO));
         assert!((r.d - Vec3::NEG_Z).length() < 1e-5);
         assert!((r.o.z - 4.99).abs() < 1e-5, "starts on the near plane");
+    }
+
+    /// Counts the dimensions drawn; every number is 0.25.
+    struct Counting(u32);
+    impl Sampler for Counting {
+        fn start_pixel_sample(&mut self, _: UVec2, _: u32) {
+            self.0 = 0;
+        }
+        fn next_1d(&mut self) -> f32 {
+            self.0 += 1;
+            0.25
+        }
+        fn next_2d(&mut self) -> Vec2 {
+            self.0 += 2;
+            Vec2::splat(0.25)
+        }
+    }
+
+    #[test]
+    fn camera_sample_draws_lens_and_time_only_when_needed() {
+        let t = Transform::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y).unwrap();
+        let pinhole = Camera::new(t, 8, 8, 0.5, 0.01, 1e4, 0.0, 0.0);
+        let mut s = Counting(0);
+        let cs = pinhole.sample(UVec2::new(3, 5), &mut s);
+        assert_eq!(
+            s.0, 3,
+            "a static pinhole draws film (2) and wavelength (1) only"
+        );
+        assert_eq!(cs.p_film, Vec2::new(3.25, 5.25));
+        assert_eq!((cs.time, cs.u_lens), (0.0, Vec2::ZERO));
+        let mut lens = Camera::new(t, 8, 8, 0.5, 0.01, 1e4, 0.1, 2.0);
+        lens.shutter_open = 1.0;
+        lens.shutter_close = 3.0;
+        let mut s = Counting(0);
+        let cs = lens.sample(UVec2::new(0, 0), &mut s);
+        assert_eq!(s.0, 6, "lens (2) and time (1) follow");
+        assert_eq!(cs.time, 1.5, "time = open + u·(close − open)");
+        assert_eq!(
+            lens.generate_ray(&cs).0.time,
+            1.5,
+            "the ray carries the time"
+        );
     }
 
     #[test]
@@ -181,7 +286,7 @@ mod tests {
             Vec2::new(0.9, 0.5),
             Vec2::new(0.4, 0.95),
         ] {
-            let (r, _) = cam.generate_ray(pos, u);
+            let (r, _) = cam.generate_ray(&at(pos, u));
             let t = (3.0 - r.o.z) / r.d.z;
             pts.push(r.at(t));
         }

@@ -1,10 +1,10 @@
 use super::*;
 use crate::film::{ExrOptions, FilmOptions, Filter};
-use crate::sampling::Sampler;
+use crate::sampling::Rng;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::{UVec2, Vec2};
 
-fn normal(rng: &mut Sampler) -> f64 {
+fn normal(rng: &mut Rng) -> f64 {
     let u1 = 1.0 - rng.next_1d() as f64; // (0, 1]
     let u2 = rng.next_1d() as f64;
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
@@ -17,7 +17,7 @@ fn truth(x: usize, y: usize, c: usize) -> f64 {
 /// A synthetic estimate: per pixel and channel the mean of `spp` samples
 /// `truth · scale · (1 + rel_sigma · N(0,1))` and the unbiased variance of that mean.
 fn synthetic(seed: u64, w: usize, h: usize, spp: usize, rel_sigma: f64, scale: f64) -> Estimate {
-    let mut rng = Sampler::from_u64(seed);
+    let mut rng = Rng::from_u64(seed);
     let mut channels: Vec<EstimateChannel> = ["R", "G", "B"]
         .iter()
         .map(|n| EstimateChannel {
@@ -237,7 +237,7 @@ fn render_film(seed: u64, scale: f32, spp: u32) -> Film {
                 let a =
                     scale * (0.3 + 0.7 * ((x as f32 * 0.3).sin() * (y as f32 * 0.2).cos()).abs());
                 for s in 0..spp {
-                    let mut rng = Sampler::new(seed, (y * w + x) as u64, s as u64);
+                    let mut rng = Rng::for_pixel_sample(seed, (y * w + x) as u64, s as u64);
                     let off = rng.next_2d();
                     let wl = SampledWavelengths::sample_visible(rng.next_1d());
                     let e = -(1.0 - rng.next_1d()).ln();

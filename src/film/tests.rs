@@ -1,5 +1,5 @@
 use super::*;
-use crate::sampling::Sampler;
+use crate::sampling::Rng;
 use crate::spectrum::SampledWavelengths;
 
 fn film(w: u32, h: u32, filter: Filter, bands: u32) -> Film {
@@ -235,7 +235,8 @@ fn render_random(film: &mut Film, tile: u32, threads: usize, seed: u64, spp: u32
                 for y in r.y0..r.y1 {
                     for x in r.x0..r.x1 {
                         for s in 0..spp {
-                            let mut rng = Sampler::new(seed, (y * f.width() + x) as u64, s as u64);
+                            let mut rng =
+                                Rng::for_pixel_sample(seed, (y * f.width() + x) as u64, s as u64);
                             let off = rng.next_2d();
                             let wl = SampledWavelengths::sample_visible(rng.next_1d());
                             let a = 1.0 + (x as f32 * 0.3).sin();

@@ -7,6 +7,11 @@
 //! bias, by Russian roulette from `rr_depth` with survival probability
 //! `q = min(max_λ(β) · η², 0.95)` (MITSUBA.md §10).
 //!
+//! Sample dimensions are drawn in the order [`crate::sampling`] documents: per vertex the light
+//! choice and light point (NEE, when used), the BSDF lobe and direction, then Russian roulette.
+//! They are drawn only when they apply, so a vertex consumes 3, 6 or 7 dimensions; a sampler that
+//! stratifies per bounce would pad each vertex to a fixed 7.
+//!
 //! `strategy` selects the estimators for stability studies: `mis` (default), `bsdf` (no NEE;
 //! emission found by BSDF sampling counts fully; delta lights are then invisible), `nee` (emission
 //! found by BSDF sampling after a smooth bounce counts zero).
@@ -75,7 +80,7 @@ impl PathIntegrator {
         ray: Ray,
         t_max: f32,
         wl: &mut SampledWavelengths,
-        sampler: &mut Sampler,
+        sampler: &mut impl Sampler,
         stats: &mut Stats,
     ) -> SampledSpectrum {
         if self.max_depth == 0 {
@@ -100,7 +105,7 @@ impl PathIntegrator {
         scene: &Scene,
         mut st: PathState,
         wl: &mut SampledWavelengths,
-        sampler: &mut Sampler,
+        sampler: &mut impl Sampler,
         stats: &mut Stats,
     ) -> SampledSpectrum {
         let use_nee = self.strategy != Strategy::Bsdf;
@@ -110,14 +115,14 @@ impl PathIntegrator {
         loop {
             stats.rays += 1;
             let skip_emission = std::mem::take(&mut st.skip_emission);
-            let Some(its) = scene.geometry.intersect(&st.ray, st.t_max) else {
+            let Some(its) = scene.aggregate.intersect(&st.ray, st.t_max) else {
                 if !(self.hide_emitters && st.depth == 0) && !skip_emission {
                     for &env in &scene.env_lights {
                         let light = &scene.lights[env];
                         let w =
                             self.emission_weight(scene, env, st.prev_delta, st.prev_pdf, || {
                                 light.pdf_li(
-                                    &scene.geometry,
+                                    &scene.aggregate,
                                     st.prev_p,
                                     st.ray.time,
                                     Vec3::ZERO,
@@ -148,7 +153,7 @@ impl PathIntegrator {
                         let w =
                             self.emission_weight(scene, light, st.prev_delta, st.prev_pdf, || {
                                 scene.lights[light].pdf_li(
-                                    &scene.geometry,
+                                    &scene.aggregate,
                                     st.prev_p,
                                     st.ray.time,
                                     its.p,
@@ -191,7 +196,7 @@ impl PathIntegrator {
                 let u = sampler.next_2d();
                 if let Some((li, pmf)) = scene.light_sampler.sample(u_light)
                     && let Some(ls) =
-                        scene.lights[li].sample_li(&scene.geometry, its.p, st.ray.time, wl, u)
+                        scene.lights[li].sample_li(&scene.aggregate, its.p, st.ray.time, wl, u)
                 {
                     let wo = frame.to_local(ls.wi);
                     let (f, bsdf_pdf) = bsdf.eval_pdf(wl, wi, wo);
@@ -208,7 +213,7 @@ impl PathIntegrator {
                             d: ls.wi,
                             time: st.ray.time,
                         };
-                        if !scene.geometry.occluded(&shadow, dist) {
+                        if !scene.aggregate.occluded(&shadow, dist) {
                             let pdf_light = ls.pdf * pmf;
                             let w = if ls.delta || !use_mis {
                                 1.0

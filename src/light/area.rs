@@ -11,7 +11,7 @@
 //! the front is the side of the sample normal `n` (flip-aware), as Mitsuba's `area`.
 
 use super::{Emitter, LightSample};
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use std::f32::consts::PI;
@@ -30,13 +30,15 @@ impl Emitter for AreaLight {
 
     fn sample_li(
         &self,
-        geometry: &Geometry,
+        aggregate: &Aggregate,
         ref_p: Vec3,
-        _time: f32,
+        time: f32,
         wl: &SampledWavelengths,
         u: Vec2,
     ) -> Option<LightSample> {
-        let ds = geometry.shape(self.shape).sample_direction(ref_p, u)?;
+        let ds = aggregate
+            .shape(self.shape)
+            .sample_direction(ref_p, time, u)?;
         // One-sided: the light must face the reference point.
         if ds.pdf <= 0.0 || ds.n.dot(ds.wi) >= 0.0 {
             return None;
@@ -52,8 +54,8 @@ impl Emitter for AreaLight {
         })
     }
 
-    fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, _time: f32, p: Vec3, n: Vec3) -> f32 {
-        geometry.shape(self.shape).pdf_direction(ref_p, p, n)
+    fn pdf_li(&self, aggregate: &Aggregate, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32 {
+        aggregate.shape(self.shape).pdf_direction(ref_p, time, p, n)
     }
 
     #[inline]
@@ -65,7 +67,7 @@ impl Emitter for AreaLight {
         }
     }
 
-    fn power(&self, geometry: &Geometry, _scene_radius: f32) -> f32 {
-        PI * geometry.shape(self.shape).area() * self.radiance.mean()
+    fn power(&self, aggregate: &Aggregate, _scene_radius: f32) -> f32 {
+        PI * aggregate.shape(self.shape).area() * self.radiance.mean()
     }
 }

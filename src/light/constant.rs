@@ -10,7 +10,7 @@
 //! Sampled uniformly over the sphere (Mitsuba's `constant`); occluded by everything.
 
 use super::{Emitter, LightSample};
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
 use crate::sampling::warp;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
@@ -32,7 +32,7 @@ impl Emitter for ConstantLight {
 
     fn sample_li(
         &self,
-        _geometry: &Geometry,
+        _aggregate: &Aggregate,
         _ref_p: Vec3,
         _time: f32,
         wl: &SampledWavelengths,
@@ -50,7 +50,7 @@ impl Emitter for ConstantLight {
         })
     }
 
-    fn pdf_li(&self, _: &Geometry, _: Vec3, _: f32, _: Vec3, _: Vec3) -> f32 {
+    fn pdf_li(&self, _: &Aggregate, _: Vec3, _: f32, _: Vec3, _: Vec3) -> f32 {
         warp::UNIFORM_SPHERE_PDF
     }
 
@@ -60,7 +60,7 @@ impl Emitter for ConstantLight {
     }
 
     /// The power a sphere of the scene's radius receives: 4π² R² L̄.
-    fn power(&self, _geometry: &Geometry, scene_radius: f32) -> f32 {
+    fn power(&self, _aggregate: &Aggregate, scene_radius: f32) -> f32 {
         4.0 * PI * PI * scene_radius * scene_radius * self.radiance.mean()
     }
 }

@@ -32,11 +32,11 @@ pub use directional::DirectionalLight;
 pub use point::PointLight;
 pub use sampler::LightSampler;
 
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
-/// What every emitter answers. `geometry` gives the shapes an area light lies on.
+/// What every emitter answers. `aggregate` holds the shapes an area light lies on.
 pub trait Emitter {
     /// A Dirac delta in position or direction (point, directional): never hit by a ray, no MIS.
     fn is_delta(&self) -> bool;
@@ -49,7 +49,7 @@ pub trait Emitter {
     /// Sample incident illumination at `ref_p` at `time`.
     fn sample_li(
         &self,
-        geometry: &Geometry,
+        aggregate: &Aggregate,
         ref_p: Vec3,
         time: f32,
         wl: &SampledWavelengths,
@@ -58,7 +58,7 @@ pub trait Emitter {
 
     /// Solid-angle density with which [`Emitter::sample_li`] would produce the direction from
     /// `ref_p` to the emitter point `p` with normal `n` (area), or any direction (environment).
-    fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32;
+    fn pdf_li(&self, aggregate: &Aggregate, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32;
 
     /// Radiance leaving a point of the emitter's surface with shading normal `n` towards `wo`
     /// (pointing from the surface to the viewer). Zero for emitters without a surface.
@@ -74,7 +74,7 @@ pub trait Emitter {
 
     /// Approximate emitted power (for choosing lights in proportion to it), in the units of a
     /// spectrum mean. `scene_radius` is the radius of the scene's bounding sphere.
-    fn power(&self, geometry: &Geometry, scene_radius: f32) -> f32;
+    fn power(&self, aggregate: &Aggregate, scene_radius: f32) -> f32;
 }
 
 /// A sampled emitter point as seen from a reference point.
@@ -116,17 +116,17 @@ macro_rules! lights {
             #[inline]
             fn sample_li(
                 &self,
-                geometry: &Geometry,
+                aggregate: &Aggregate,
                 ref_p: Vec3,
                 time: f32,
                 wl: &SampledWavelengths,
                 u: Vec2,
             ) -> Option<LightSample> {
-                match self { $(Light::$variant(l) => l.sample_li(geometry, ref_p, time, wl, u)),* }
+                match self { $(Light::$variant(l) => l.sample_li(aggregate, ref_p, time, wl, u)),* }
             }
             #[inline]
-            fn pdf_li(&self, geometry: &Geometry, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32 {
-                match self { $(Light::$variant(l) => l.pdf_li(geometry, ref_p, time, p, n)),* }
+            fn pdf_li(&self, aggregate: &Aggregate, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32 {
+                match self { $(Light::$variant(l) => l.pdf_li(aggregate, ref_p, time, p, n)),* }
             }
             #[inline]
             fn le(&self, n: Vec3, wo: Vec3, wl: &SampledWavelengths) -> SampledSpectrum {
@@ -136,8 +136,8 @@ macro_rules! lights {
             fn eval_environment(&self, d: Vec3, wl: &SampledWavelengths) -> SampledSpectrum {
                 match self { $(Light::$variant(l) => l.eval_environment(d, wl)),* }
             }
-            fn power(&self, geometry: &Geometry, scene_radius: f32) -> f32 {
-                match self { $(Light::$variant(l) => l.power(geometry, scene_radius)),* }
+            fn power(&self, aggregate: &Aggregate, scene_radius: f32) -> f32 {
+                match self { $(Light::$variant(l) => l.power(aggregate, scene_radius)),* }
             }
         }
     };

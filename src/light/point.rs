@@ -11,7 +11,7 @@
 //! A delta light: invisible to camera and BSDF rays, no MIS.
 
 use super::{Emitter, LightSample};
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledWavelengths, Spectrum};
 use std::f32::consts::PI;
@@ -29,7 +29,7 @@ impl Emitter for PointLight {
 
     fn sample_li(
         &self,
-        _geometry: &Geometry,
+        _aggregate: &Aggregate,
         ref_p: Vec3,
         _time: f32,
         wl: &SampledWavelengths,
@@ -52,11 +52,11 @@ impl Emitter for PointLight {
         })
     }
 
-    fn pdf_li(&self, _: &Geometry, _: Vec3, _: f32, _: Vec3, _: Vec3) -> f32 {
+    fn pdf_li(&self, _: &Aggregate, _: Vec3, _: f32, _: Vec3, _: Vec3) -> f32 {
         0.0
     }
 
-    fn power(&self, _geometry: &Geometry, _scene_radius: f32) -> f32 {
+    fn power(&self, _aggregate: &Aggregate, _scene_radius: f32) -> f32 {
         4.0 * PI * self.intensity.mean()
     }
 }

@@ -11,9 +11,9 @@ pub use progress::{Progress, ProgressUnit, Silent};
 pub use settings::{RenderSettings, SamplerType};
 
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
-use crate::geometry::{UVec2, Vec2};
+use crate::geometry::UVec2;
 use crate::integrator::{PathIntegrator, Stats};
-use crate::sampling::Sampler;
+use crate::sampling::{Independent, Sampler};
 use crate::scene::{Scene, SceneError};
 use crate::spectrum::SampledWavelengths;
 use std::path::Path;
@@ -34,11 +34,9 @@ pub struct RenderOutput {
 /// Render one pass: samples `[s0, s1)` of every pixel.
 fn render_pass(
     scene: &Scene,
-    integrator: &PathIntegrator,
+    settings: &RenderSettings,
     film: &Film,
-    s0: u32,
-    s1: u32,
-    seed: u64,
+    (s0, s1): (u32, u32),
     progress: &Meter,
 ) -> (Vec<FilmTile>, Stats) {
     use rayon::prelude::*;
@@ -48,7 +46,20 @@ fn render_pass(
         .map(|r| {
             let mut tile = film.tile(r.x0, r.y0, r.x1, r.y1);
             let mut stats = Stats::default();
-            render_tile(scene, integrator, &mut tile, r, s0, s1, seed, &mut stats);
+            match settings.sampler {
+                SamplerType::Independent => {
+                    let mut sampler = Independent::new(settings.seed, scene.camera.width);
+                    let integrator = &settings.integrator;
+                    render_tile(
+                        scene,
+                        integrator,
+                        &mut sampler,
+                        &mut tile,
+                        (s0, s1),
+                        &mut stats,
+                    );
+                }
+            }
             progress.tile_done(stats.rays + stats.shadow_rays);
             (tile, stats)
         })
@@ -64,32 +75,27 @@ fn render_pass(
     (tiles, total)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn render_tile(
+/// Samples `[s0, s1)` of every pixel of `tile`.
+fn render_tile<S: Sampler>(
     scene: &Scene,
     integrator: &PathIntegrator,
+    sampler: &mut S,
     tile: &mut FilmTile,
-    r: &TileRect,
-    s0: u32,
-    s1: u32,
-    seed: u64,
+    (s0, s1): (u32, u32),
     stats: &mut Stats,
 ) {
     let cam = &scene.camera;
-    let width = cam.width as u64;
-    let lens = cam.needs_lens_sample();
+    let r = tile.rect();
     for y in r.y0..r.y1 {
         for x in r.x0..r.x1 {
-            let pixel = y as u64 * width + x as u64;
+            let pixel = UVec2::new(x, y);
             for s in s0..s1 {
-                let mut sampler = Sampler::new(seed, pixel, s as u64);
-                // Dimension order (as Mitsuba): pixel offset, wavelengths, then the aperture.
-                let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
-                let mut wl = SampledWavelengths::sample_visible(sampler.next_1d());
-                let u_lens = if lens { sampler.next_2d() } else { Vec2::ZERO };
-                let (ray, t_max) = cam.generate_ray(pos, u_lens);
-                let l = integrator.li(scene, ray, t_max, &mut wl, &mut sampler, stats);
-                tile.add_sample(UVec2::new(x, y), pos, &wl, l);
+                sampler.start_pixel_sample(pixel, s);
+                let cs = cam.sample(pixel, sampler);
+                let mut wl = SampledWavelengths::sample_visible(cs.u_wavelength);
+                let (ray, t_max) = cam.generate_ray(&cs);
+                let l = integrator.li(scene, ray, t_max, &mut wl, sampler, stats);
+                tile.add_sample(pixel, cs.p_film, &wl, l);
                 stats.paths += 1;
             }
         }
@@ -138,7 +144,6 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
         filter: opts.filter,
         spectral_bands: opts.spectral_bands,
     });
-    let integrator = &opts.integrator;
     let meter = Meter {
         observer: progress,
         rays: AtomicU64::new(0),
@@ -150,7 +155,7 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
     match opts.time_budget {
         None => {
             progress.start(n_tiles, ProgressUnit::Tiles);
-            let (tiles, s) = render_pass(scene, integrator, &film, 0, opts.spp, opts.seed, &meter);
+            let (tiles, s) = render_pass(scene, opts, &film, (0, opts.spp), &meter);
             film.merge_tiles(tiles);
             stats += s;
             done = opts.spp;
@@ -166,8 +171,7 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
             while done < opts.spp {
                 let n = chunk.min(opts.spp - done);
                 let t0 = Instant::now();
-                let (tiles, s) =
-                    render_pass(scene, integrator, &film, done, done + n, opts.seed, &meter);
+                let (tiles, s) = render_pass(scene, opts, &film, (done, done + n), &meter);
                 film.merge_tiles(tiles);
                 stats += s;
                 done += n;

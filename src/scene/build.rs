@@ -3,7 +3,7 @@
 
 use super::desc::*;
 use super::{Scene, SceneError};
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::bsdf::{self, Bsdf, Diffuse};
 use crate::camera::{self, Camera};
 use crate::geometry::{Mat4, Transform, Vec3};
@@ -705,16 +705,16 @@ impl Builder<'_> {
         }
 
         let camera = self.camera()?;
-        let geometry = Geometry::new(shapes);
-        let (_, radius) = geometry.bounds().bounding_sphere();
+        let aggregate = Aggregate::new(shapes);
+        let (_, radius) = aggregate.bounds().bounding_sphere();
         let powers: Vec<f32> = lights
             .iter()
-            .map(|l| l.power(&geometry, radius.max(1e-3)))
+            .map(|l| l.power(&aggregate, radius.max(1e-3)))
             .collect();
         let light_sampler = LightSampler::new(&powers);
 
         Ok(Scene {
-            geometry,
+            aggregate,
             bsdfs: std::mem::take(&mut self.bsdfs),
             shape_bsdf,
             shape_light,

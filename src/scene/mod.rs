@@ -22,7 +22,7 @@ pub mod tagged;
 pub use build::build;
 pub use error::SceneError;
 
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::bsdf::Bsdf;
 use crate::camera::Camera;
 use crate::light::{Light, LightSampler};
@@ -31,7 +31,7 @@ use std::path::Path;
 
 /// The immutable world a render reads: flattened geometry with its BVH, materials, lights, camera.
 pub struct Scene {
-    pub geometry: Geometry,
+    pub aggregate: Aggregate,
     pub bsdfs: Vec<Bsdf>,
     /// BSDF index of each shape.
     pub shape_bsdf: Vec<u32>,

@@ -8,8 +8,8 @@
 //!
 //! The normal is `normalize(to_world.normal(+z))` (inverse transpose); uv = `(r, φ/2π)`.
 
+use super::SurfaceInteraction;
 use super::{PositionSample, ShapeError};
-use crate::accel::Intersection;
 use crate::geometry::{Aabb, Transform, surface_epsilon};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
@@ -117,14 +117,14 @@ impl DiskFrame {
         (Vec2::new(r, v), dpdu)
     }
 
-    pub(crate) fn interaction(&self, flip: bool, o: Vec3, d: Vec3, t: f32) -> Intersection {
+    pub(crate) fn interaction(&self, flip: bool, o: Vec3, d: Vec3, t: f32) -> SurfaceInteraction {
         let mut p = o + t * d;
         // Re-project onto the plane (Mitsuba does the same).
         p += (self.center - p).dot(self.n) * self.n;
         let q = (p - self.center) / self.radius;
         let (uv, dpdu) = self.uv_dpdu(Vec2::new(q.dot(self.s), q.dot(self.t)));
         let n = if flip { -self.n } else { self.n };
-        Intersection {
+        SurfaceInteraction {
             t,
             p,
             ng: n,

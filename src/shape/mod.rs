@@ -5,7 +5,8 @@
 //! * Everything is in **world space**. A [`Shape`] is built once with [`Shape::new`], which
 //!   validates it (never panics on bad data) and precomputes what sampling needs (a mesh's area
 //!   CDF, a disk's frame). The lead's scene code attaches materials and emitters by the shape's
-//!   index in the `Vec<Shape>` handed to [`crate::accel::Geometry::new`].
+//!   index in the `Vec<Shape>` handed to [`crate::accel::Aggregate::new`]; the aggregate reads
+//!   each shape's [`Shape::primitive`]s and asks the shape for the [`SurfaceInteraction`] of a hit.
 //! * Normals (MITSUBA.md §8): a triangle's geometric normal is `normalize((p1−p0)×(p2−p0))`, so
 //!   counter-clockwise winding is the front; the shading normal is the interpolated vertex normal
 //!   (or the geometric normal when the mesh has none); spheres and disks have shading normal =
@@ -30,8 +31,10 @@
 //! Shape::new(ShapeKind::Mesh(load_obj(path)?))                           // or load_obj_with(path, &MeshOptions{..})
 //! shape.bounds() -> Aabb;  shape.area() -> f32
 //! shape.sample_area(u) -> PositionSample { p, n, ng, uv, pdf /* area */ }
-//! shape.sample_direction(ref_p, u) -> Option<DirectionSample { p, n, ng, uv, wi, dist, pdf /* solid angle */ }>
-//! shape.pdf_direction(ref_p, p, n) -> f32   // solid angle
+//! shape.sample_direction(ref_p, time, u) -> Option<DirectionSample { p, n, ng, uv, wi, dist, pdf /* solid angle */ }>
+//! shape.pdf_direction(ref_p, time, p, n) -> f32   // solid angle
+//! shape.primitive(i) -> Option<Primitive>         // what the aggregate bounds and intersects
+//! shape.compute_surface_interaction(&ray, &PreliminaryIntersection) -> SurfaceInteraction
 //! ```
 //!
 //! # Mesh options (Mitsuba's `obj`/`ply` parameters)
@@ -46,20 +49,24 @@
 //! normals are computed **after** `to_world` (Thürmer & Wüthrich 1998, as Mitsuba).
 
 pub mod disk;
+pub mod interaction;
 pub mod mesh;
 pub mod obj;
 pub mod ply;
+pub mod primitive;
 pub mod procedural;
 pub mod sphere;
 pub mod triangle;
 
-pub use disk::Disk;
+pub use disk::{Disk, DiskFrame};
+pub use interaction::{PreliminaryIntersection, SurfaceInteraction};
 pub use mesh::{Mesh, MeshOptions};
 pub use obj::{load_obj, load_obj_with, parse_obj};
 pub use ply::{load_ply, load_ply_with, parse_ply};
+pub use primitive::Primitive;
 pub use sphere::Sphere;
 
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, Ray};
 use glam::{Vec2, Vec3};
 use std::fmt;
 
@@ -150,7 +157,7 @@ pub enum ShapeKind {
 
 /// Precomputed, immutable per-shape data for sampling and shading.
 #[derive(Clone, Debug)]
-pub(crate) enum ShapeCache {
+enum ShapeCache {
     Sphere,
     Disk(disk::DiskFrame),
     Mesh(mesh::AreaCdf),
@@ -160,7 +167,7 @@ pub(crate) enum ShapeCache {
 #[derive(Clone, Debug)]
 pub struct Shape {
     kind: ShapeKind,
-    pub(crate) cache: ShapeCache,
+    cache: ShapeCache,
     area: f32,
     bounds: Aabb,
 }
@@ -214,12 +221,58 @@ impl Shape {
         &self.kind
     }
 
-    /// Number of BVH primitives: triangles for a mesh, 1 otherwise.
+    /// Number of primitive slots: triangles for a mesh, 1 otherwise.
     pub fn primitive_count(&self) -> usize {
         match &self.kind {
             ShapeKind::Mesh(m) => m.indices.len(),
             _ => 1,
         }
+    }
+
+    /// Primitive `i` (< [`Shape::primitive_count`]) for the aggregate to bound and intersect;
+    /// `None` for an exactly degenerate triangle, which no ray can hit.
+    #[inline]
+    pub fn primitive(&self, i: usize) -> Option<Primitive> {
+        match (&self.kind, &self.cache) {
+            (ShapeKind::Sphere(s), _) => Some(Primitive::Sphere {
+                center: s.center,
+                radius: s.radius,
+            }),
+            (ShapeKind::Disk(_), ShapeCache::Disk(f)) => Some(Primitive::Disk {
+                center: f.center,
+                n: f.n,
+                radius2: f.radius * f.radius,
+            }),
+            (ShapeKind::Mesh(m), _) => {
+                let [p0, p1, p2] = m.triangle(i);
+                ((p1 - p0).cross(p2 - p0).length_squared() > 0.0)
+                    .then_some(Primitive::Triangle([p0, p1, p2]))
+            }
+            _ => unreachable!("shape cache matches its kind by construction"),
+        }
+    }
+
+    /// The surface data of the hit `hit` of `ray` on this shape (Mitsuba's
+    /// `compute_surface_interaction`).
+    #[inline]
+    pub fn compute_surface_interaction(
+        &self,
+        ray: &Ray,
+        hit: &PreliminaryIntersection,
+    ) -> SurfaceInteraction {
+        let mut it = match (&self.kind, &self.cache) {
+            (ShapeKind::Mesh(m), _) => {
+                triangle::interaction(m, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
+            }
+            (ShapeKind::Sphere(s), _) => s.interaction(ray.o, ray.d, hit.t),
+            (ShapeKind::Disk(d), ShapeCache::Disk(f)) => {
+                f.interaction(d.flip_normals, ray.o, ray.d, hit.t)
+            }
+            _ => unreachable!("shape cache matches its kind by construction"),
+        };
+        it.shape = hit.shape;
+        it.prim = hit.prim;
+        it
     }
 
     #[inline]
@@ -245,7 +298,8 @@ impl Shape {
 
     /// A point on the shape as seen from `ref_p`, with its solid-angle density. `None` when the
     /// density is zero or undefined (`ref_p` on the sampled point, or the point seen edge-on).
-    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+    /// `time` is the path's time (static shapes ignore it).
+    pub fn sample_direction(&self, ref_p: Vec3, _time: f32, u: Vec2) -> Option<DirectionSample> {
         if let ShapeKind::Sphere(s) = &self.kind {
             return s.sample_direction(ref_p, u);
         }
@@ -255,7 +309,7 @@ impl Shape {
 
     /// The solid-angle density [`Shape::sample_direction`] has for returning the point `p` with
     /// normal `n` (as seen from `ref_p`).
-    pub fn pdf_direction(&self, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
+    pub fn pdf_direction(&self, ref_p: Vec3, _time: f32, p: Vec3, n: Vec3) -> f32 {
         if let ShapeKind::Sphere(s) = &self.kind {
             return s.pdf_direction(ref_p, p, n);
         }

@@ -7,8 +7,8 @@
 //! | `radius` | float | 1 | world |
 //! | `flip_normals` | bool | false | |
 
+use super::SurfaceInteraction;
 use super::{DirectionSample, PositionSample, ShapeError};
-use crate::accel::Intersection;
 use crate::geometry::{Aabb, Frame, RAY_EPSILON, surface_epsilon};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
@@ -86,7 +86,7 @@ impl Sphere {
     }
 
     /// Surface data at the hit `o + t d` (Mitsuba: re-projected onto the sphere).
-    pub(crate) fn interaction(&self, o: Vec3, d: Vec3, t: f32) -> Intersection {
+    pub(crate) fn interaction(&self, o: Vec3, d: Vec3, t: f32) -> SurfaceInteraction {
         let mut n = (o + t * d - self.center).normalize_or_zero();
         if n == Vec3::ZERO {
             n = Vec3::Z;
@@ -94,7 +94,7 @@ impl Sphere {
         let p = self.center + self.radius * n;
         let (uv, dpdu) = self.uv_dpdu(n);
         let ng = n * self.sign();
-        Intersection {
+        SurfaceInteraction {
             t,
             p,
             ng,

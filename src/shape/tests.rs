@@ -2,9 +2,9 @@
 //! parsing (and every class of malformed input), and the statistics of surface sampling.
 
 use super::*;
-use crate::accel::Geometry;
+use crate::accel::Aggregate;
 use crate::geometry::{Mat4, Ray, Transform};
-use crate::sampling::{Sampler, warp};
+use crate::sampling::{Rng, warp};
 use disk::DiskFrame;
 use std::f32::consts::PI;
 use triangle::TriRay;
@@ -101,7 +101,7 @@ fn triangle_watertight_hits_edges_and_grazing() {
         [1.0, 1.0, 0.0],
         [0.0, 1.0, 0.0],
     ];
-    let mut rng = Sampler::from_u64(3);
+    let mut rng = Rng::from_u64(3);
     for _ in 0..2000 {
         let s = rng.next_1d();
         let on_edge = Vec3::new(s, s, 0.0); // diagonal from q[0] to q[2]
@@ -144,7 +144,7 @@ fn disk_hits_and_rejects_non_uniform_scale() {
         Disk::new(Transform::IDENTITY, true).unwrap(),
     ))
     .unwrap();
-    let g = Geometry::new(vec![s]);
+    let g = Aggregate::new(vec![s]);
     let it = g
         .intersect(&Ray::new(Vec3::new(0.0, 0.5, 1.0), -Vec3::Z), f32::INFINITY)
         .unwrap();
@@ -158,7 +158,7 @@ fn disk_hits_and_rejects_non_uniform_scale() {
 fn sphere_interaction_matches_mitsuba_conventions() {
     let s = Shape::sphere(Vec3::ZERO, 2.0, false).unwrap();
     let flipped = Shape::sphere(Vec3::new(10.0, 0.0, 0.0), 2.0, true).unwrap();
-    let g = Geometry::new(vec![s, flipped]);
+    let g = Aggregate::new(vec![s, flipped]);
     let it = g
         .intersect(&Ray::new(Vec3::new(5.0, 0.0, 0.0), -Vec3::X), f32::INFINITY)
         .unwrap();
@@ -304,7 +304,7 @@ fn mesh_interaction_interpolates_normals_and_uvs() {
         Vec3::new(1.0, 0.0, 1.0).normalize(),
     ]);
     m.flip_normals = true;
-    let g = Geometry::new(vec![Shape::mesh(m).unwrap()]);
+    let g = Aggregate::new(vec![Shape::mesh(m).unwrap()]);
     let it = g
         .intersect(&Ray::new(Vec3::new(0.5, 0.2, 1.0), -Vec3::Z), 2.0)
         .unwrap();
@@ -334,8 +334,8 @@ enum Rehit {
 /// is a self-hit.
 fn check_no_self_hit(shape: Shape, targets: &[Vec3], seed: u64, kind: Rehit) {
     let scale = shape.bounds().extent().max_element();
-    let g = Geometry::new(vec![shape]);
-    let mut rng = Sampler::from_u64(seed);
+    let g = Aggregate::new(vec![shape]);
+    let mut rng = Rng::from_u64(seed);
     let mut hits = 0;
     for i in 0..2000 {
         let target = targets[i % targets.len()];
@@ -438,12 +438,12 @@ fn spawned_rays_stay_inside_near_sharp_edges() {
             * Mat4::from_cols_array(&[
                 1., 0., 0., 0., k, 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
             ]);
-        let g = Geometry::new(vec![Shape::mesh(Mesh::cube(&tf(m))).unwrap()]);
+        let g = Aggregate::new(vec![Shape::mesh(Mesh::cube(&tf(m))).unwrap()]);
         let na = Vec3::Y;
         let nb = Vec3::new(1.0, -k, 0.0).normalize();
         let along_b = -Vec3::new(k, 1.0, 0.0).normalize(); // in face B, away from the edge
         let cot = k;
-        let mut rng = Sampler::from_u64(seed);
+        let mut rng = Rng::from_u64(seed);
         let (mut hits, mut worst) = (0, 0.0f32);
         for i in 0..20_000 {
             let (n, dir) = if i % 2 == 0 {
@@ -517,7 +517,7 @@ fn mesh_sample_area_is_uniform_by_area() {
     let shape = Shape::mesh(m.clone()).unwrap();
     let n = 200_000;
     let mut counts = vec![0.0f64; m.indices.len()];
-    let mut rng = Sampler::from_u64(11);
+    let mut rng = Rng::from_u64(11);
     let total = shape.area() as f64;
     let cdf = match &shape.cache {
         ShapeCache::Mesh(c) => c,
@@ -543,7 +543,7 @@ fn mesh_sample_area_is_uniform_by_area() {
 
 #[test]
 fn sphere_and_disk_sample_area_means() {
-    let mut rng = Sampler::from_u64(5);
+    let mut rng = Rng::from_u64(5);
     let c = Vec3::new(1.0, -2.0, 0.5);
     let s = Shape::sphere(c, 2.0, false).unwrap();
     let t = tf(Mat4::from_translation(c)
@@ -618,13 +618,13 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
 
 #[test]
 fn sample_direction_pdf_matches_pdf_direction() {
-    let mut rng = Sampler::from_u64(21);
+    let mut rng = Rng::from_u64(21);
     for (name, s, r) in pdf_cases() {
         for _ in 0..2000 {
-            let ds = s.sample_direction(r, rng.next_2d()).unwrap();
+            let ds = s.sample_direction(r, 0.0, rng.next_2d()).unwrap();
             assert!(approx(ds.wi.length(), 1.0, 1e-5));
             assert!((r + ds.wi * ds.dist - ds.p).length() < 1e-3 * ds.dist);
-            let pdf = s.pdf_direction(r, ds.p, ds.n);
+            let pdf = s.pdf_direction(r, 0.0, ds.p, ds.n);
             assert!(approx(ds.pdf, pdf, 1e-3), "{name}: {} vs {pdf}", ds.pdf);
         }
     }
@@ -632,9 +632,9 @@ fn sample_direction_pdf_matches_pdf_direction() {
 
 #[test]
 fn pdf_direction_integrates_to_one_over_the_sphere_of_directions() {
-    let mut rng = Sampler::from_u64(23);
+    let mut rng = Rng::from_u64(23);
     for (name, s, r) in pdf_cases() {
-        let g = Geometry::new(vec![s]);
+        let g = Aggregate::new(vec![s]);
         let n = 200_000;
         let mut sum = 0.0f64;
         let mut sum2 = 0.0f64;
@@ -652,7 +652,7 @@ fn pdf_direction_integrates_to_one_over_the_sphere_of_directions() {
                 )
             };
             let v = match g.intersect(&Ray::new(r, w), f32::INFINITY) {
-                Some(it) => g.shape(0).pdf_direction(r, it.p, it.ng) as f64 / q,
+                Some(it) => g.shape(0).pdf_direction(r, 0.0, it.p, it.ng) as f64 / q,
                 None => 0.0,
             };
             sum += v;

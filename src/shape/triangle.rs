@@ -6,14 +6,14 @@
 //! `t` is accepted in `(0, t_max)`, conservatively: a hit whose f32 `t` is within its rounding
 //! error bound δt (pbrt-v4 §6.8.7) is re-decided in f64, so a hit behind the origin is never
 //! reported, while a surface genuinely that close (the adjacent face at a sharp edge) is still
-//! found. Rays leaving a triangle start at [`Intersection::spawn_origin`], pushed off by
-//! [`Intersection::offset`], the error bound of the hit point along the normal (pbrt-v4 §6.8.6):
+//! found. Rays leaving a triangle start at [`SurfaceInteraction::spawn_origin`], pushed off by
+//! [`SurfaceInteraction::offset`], the error bound of the hit point along the normal (pbrt-v4 §6.8.6):
 //! together the two bounds guarantee that such a ray cannot re-hit the triangle, with an offset
 //! of a few ulps of `p` rather than a scale-relative ε, which matters at sharp convex edges (see
 //! [`crate::geometry::offset_ray_origin`]).
 
 use super::Mesh;
-use crate::accel::Intersection;
+use super::SurfaceInteraction;
 use crate::geometry::{coordinate_system, gamma};
 use glam::{Vec2, Vec3};
 
@@ -149,7 +149,7 @@ impl TriRay {
     /// `t` of the hit recomputed in f64 from the same inputs (the shear constants taken as
     /// exact), if it is positive beyond doubt: the error of the f64 result is ~2⁻²⁹ of the f32
     /// bound, far below the spawn offset, so a ray leaving a triangle from
-    /// [`Intersection::spawn_origin`] never re-hits it or a coplanar neighbour.
+    /// [`SurfaceInteraction::spawn_origin`] never re-hits it or a coplanar neighbour.
     #[cold]
     #[inline(never)]
     fn t_f64(&self, p0: &[f32; 3], p1: &[f32; 3], p2: &[f32; 3]) -> Option<f32> {
@@ -211,7 +211,7 @@ pub(crate) fn interaction(
     t: f32,
     b1: f32,
     b2: f32,
-) -> Intersection {
+) -> SurfaceInteraction {
     let b0 = 1.0 - b1 - b2;
     let p = p0 * b0 + p1 * b1 + p2 * b2;
     let dp0 = p1 - p0;
@@ -257,7 +257,7 @@ pub(crate) fn interaction(
         ng = -ng;
         ns = -ns;
     }
-    Intersection {
+    SurfaceInteraction {
         t,
         p,
         ng,
