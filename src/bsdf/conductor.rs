@@ -11,8 +11,8 @@
 //! | `eta`, `k` | spectrum (unbounded), instead of `material` | 0, 1 |
 //! | `specular_reflectance` | spectrum (bounded) | 1 |
 
-use super::BsdfSample;
 use super::fresnel::{fresnel_conductor, reflect_z};
+use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use glam::{Vec2, Vec3};
 
@@ -26,31 +26,31 @@ pub struct Conductor {
 }
 
 impl Conductor {
-    /// Delta lobe only: zero for any given pair of directions.
-    #[inline]
-    pub fn eval(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
-        SampledSpectrum::ZERO
-    }
-
-    #[inline]
-    pub fn pdf(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> f32 {
-        0.0
-    }
-
     /// Reflectance F(cos θi)·specular_reflectance, i.e. the sample weight of the mirror lobe.
     #[inline]
     pub fn reflectance(&self, wl: &SampledWavelengths, cos_theta_i: f32) -> SampledSpectrum {
         fresnel_conductor(cos_theta_i, self.eta.eval(wl), self.k.eval(wl))
             * self.specular_reflectance.eval(wl)
     }
+}
 
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        _u1: f32,
-        _u2: Vec2,
-    ) -> Option<BsdfSample> {
+impl Bxdf for Conductor {
+    fn flags(&self) -> BsdfFlags {
+        BsdfFlags::DELTA
+    }
+
+    /// Delta lobe only: zero for any given pair of directions.
+    #[inline]
+    fn eval(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
+        SampledSpectrum::ZERO
+    }
+
+    #[inline]
+    fn pdf(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> f32 {
+        0.0
+    }
+
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, _u1: f32, _u2: Vec2) -> Option<BsdfSample> {
         if wi.z <= 0.0 {
             return None;
         }

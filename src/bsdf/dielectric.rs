@@ -17,9 +17,9 @@
 //! | `specular_reflectance` | spectrum (bounded) | 1 |
 //! | `specular_transmittance` | spectrum (bounded) | 1 |
 
-use super::BsdfSample;
 use super::fresnel::{fresnel_dielectric, reflect_z};
 use super::ior::Ior;
+use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use glam::{Vec2, Vec3};
 
@@ -43,25 +43,25 @@ impl Dielectric {
     pub fn is_dispersive(&self) -> bool {
         self.int_ior.is_dispersive() || self.ext_ior.is_dispersive()
     }
+}
+
+impl Bxdf for Dielectric {
+    fn flags(&self) -> BsdfFlags {
+        BsdfFlags::DELTA.dispersive_if(self.is_dispersive())
+    }
 
     /// Delta lobes only: zero for any given pair of directions.
     #[inline]
-    pub fn eval(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
+    fn eval(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
         SampledSpectrum::ZERO
     }
 
     #[inline]
-    pub fn pdf(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> f32 {
+    fn pdf(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> f32 {
         0.0
     }
 
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        u1: f32,
-        _u2: Vec2,
-    ) -> Option<BsdfSample> {
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, _u2: Vec2) -> Option<BsdfSample> {
         let fr = fresnel_dielectric(wi.z, self.eta(wl));
         if u1 < fr.f {
             Some(BsdfSample {

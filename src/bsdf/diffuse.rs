@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | `reflectance` | spectrum (bounded in [0, 1]) | 0.5 |
 
-use super::BsdfSample;
+use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::sampling::warp;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use glam::{Vec2, Vec3};
@@ -18,28 +18,26 @@ pub struct Diffuse {
     pub reflectance: Spectrum,
 }
 
-impl Diffuse {
-    pub fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+impl Bxdf for Diffuse {
+    fn flags(&self) -> BsdfFlags {
+        BsdfFlags::SMOOTH
+    }
+
+    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return SampledSpectrum::ZERO;
         }
         self.reflectance.eval(wl) * (FRAC_1_PI * wo.z)
     }
 
-    pub fn pdf(&self, _wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
+    fn pdf(&self, _wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return 0.0;
         }
         warp::cosine_hemisphere_pdf(wo)
     }
 
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        _u1: f32,
-        u2: Vec2,
-    ) -> Option<BsdfSample> {
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, _u1: f32, u2: Vec2) -> Option<BsdfSample> {
         if wi.z <= 0.0 {
             return None;
         }

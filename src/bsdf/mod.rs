@@ -4,8 +4,8 @@
 //! * Every BSDF works in the **local shading frame**: the shading normal is +z.
 //! * `wi` points **towards where the path came from** (the camera side) and `wo` towards the
 //!   next vertex (the light side); both are unit vectors pointing away from the surface.
-//! * [`Bsdf::eval`] returns `f(wi, wo) · |cos θo|`, the **cosine included**.
-//! * [`Bsdf::sample`] returns `weight = eval / pdf` (for delta lobes, the lobe's value / its
+//! * [`Bxdf::eval`] returns `f(wi, wo) · |cos θo|`, the **cosine included**.
+//! * [`Bxdf::sample`] returns `weight = eval / pdf` (for delta lobes, the lobe's value / its
 //!   discrete probability) and `pdf` in solid angle (for delta lobes, the discrete probability).
 //! * Sidedness (MITSUBA.md §7): `diffuse`, `conductor`, `roughconductor` are one-sided and black
 //!   when `cos θi ≤ 0` or (for reflection) `cos θo ≤ 0`; `dielectric`, `roughdielectric` are
@@ -21,6 +21,11 @@
 //!   entering a dielectric, 1/η on leaving), 1 on reflection. Refracted radiance is already scaled
 //!   by 1/η_it² in `eval`/`weight` (radiance mode); the integrator's Russian roulette multiplies
 //!   its throughput estimate by the running product of `eta`² as Mitsuba's does.
+//!
+//! # Adding a BSDF
+//! Its file (a struct, its description doc, `impl Bxdf`), one arm in `bsdfs!` below, one arm in
+//! the scene description and builder, one line in the χ² table of the tests, one arm in the
+//! Mitsuba converter, one row in scenes/README.md.
 //!
 //! # Where neumann deliberately differs from Mitsuba 3.9.1 (sampling only, never `eval`)
 //! * Beckmann visible-normal sampling: Mitsuba's `pdf` uses the rational G1 approximation
@@ -71,9 +76,104 @@ pub struct BsdfSample {
     pub delta: bool,
 }
 
-/// All BSDFs, as a closed enum: no allocation per hit, static dispatch.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Bsdf {
+/// What kind of lobes a BSDF has, for the integrator's decisions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BsdfFlags {
+    /// A non-delta lobe: next-event estimation is worthwhile.
+    pub smooth: bool,
+    /// A Dirac-delta lobe (perfect mirror or refraction).
+    pub delta: bool,
+    /// Its IOR depends on wavelength: the secondary wavelengths must be terminated first.
+    pub dispersive: bool,
+}
+
+impl BsdfFlags {
+    pub const SMOOTH: Self = Self {
+        smooth: true,
+        delta: false,
+        dispersive: false,
+    };
+    pub const DELTA: Self = Self {
+        smooth: false,
+        delta: true,
+        dispersive: false,
+    };
+
+    /// These flags, dispersive when `d`.
+    pub const fn dispersive_if(self, d: bool) -> Self {
+        Self {
+            dispersive: d,
+            ..self
+        }
+    }
+}
+
+/// The contract every BSDF implements (conventions at the top of this module).
+pub trait Bxdf {
+    fn flags(&self) -> BsdfFlags;
+
+    /// `f(wi, wo) · |cos θo|` at the path's wavelengths; zero for delta lobes.
+    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum;
+
+    /// Solid-angle density with which `sample` returns `wo` given `wi`; zero for delta lobes.
+    fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32;
+
+    /// `(eval, pdf)` together (MIS needs both); override when they share work.
+    #[inline]
+    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
+        (self.eval(wl, wi, wo), self.pdf(wl, wi, wo))
+    }
+
+    /// Importance-sample `wo`; `u1` picks a lobe, `u2` the direction within it.
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, u2: Vec2) -> Option<BsdfSample>;
+}
+
+/// Declares the closed [`Bsdf`] enum and its [`Bxdf`] dispatch from one list of arms.
+macro_rules! bsdfs {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        /// All BSDFs, as a closed enum: no allocation per hit, static dispatch.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum Bsdf {
+            $($variant($ty)),*
+        }
+
+        impl Bxdf for Bsdf {
+            #[inline]
+            fn flags(&self) -> BsdfFlags {
+                match self { $(Bsdf::$variant(b) => b.flags()),* }
+            }
+            #[inline]
+            fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+                match self { $(Bsdf::$variant(b) => b.eval(wl, wi, wo)),* }
+            }
+            #[inline]
+            fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
+                match self { $(Bsdf::$variant(b) => b.pdf(wl, wi, wo)),* }
+            }
+            #[inline]
+            fn eval_pdf(
+                &self,
+                wl: &SampledWavelengths,
+                wi: Vec3,
+                wo: Vec3,
+            ) -> (SampledSpectrum, f32) {
+                match self { $(Bsdf::$variant(b) => b.eval_pdf(wl, wi, wo)),* }
+            }
+            #[inline]
+            fn sample(
+                &self,
+                wl: &SampledWavelengths,
+                wi: Vec3,
+                u1: f32,
+                u2: Vec2,
+            ) -> Option<BsdfSample> {
+                match self { $(Bsdf::$variant(b) => b.sample(wl, wi, u1, u2)),* }
+            }
+        }
+    };
+}
+
+bsdfs! {
     Diffuse(Diffuse),
     Conductor(Conductor),
     RoughConductor(RoughConductor),
@@ -81,71 +181,17 @@ pub enum Bsdf {
     RoughDielectric(RoughDielectric),
 }
 
-/// Dispatch one method call to every variant.
-macro_rules! dispatch {
-    ($self:ident, $b:ident => $e:expr) => {
-        match $self {
-            Bsdf::Diffuse($b) => $e,
-            Bsdf::Conductor($b) => $e,
-            Bsdf::RoughConductor($b) => $e,
-            Bsdf::Dielectric($b) => $e,
-            Bsdf::RoughDielectric($b) => $e,
-        }
-    };
-}
-
 impl Bsdf {
-    /// `f(wi, wo) · |cos θo|` at the path's wavelengths; zero for delta lobes.
-    #[inline]
-    pub fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
-        dispatch!(self, b => b.eval(wl, wi, wo))
-    }
-
-    /// Solid-angle density with which `sample` returns `wo` given `wi`; zero for delta lobes.
-    #[inline]
-    pub fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
-        dispatch!(self, b => b.pdf(wl, wi, wo))
-    }
-
-    /// `(eval, pdf)` together, cheaper than two calls for the microfacet BSDFs (MIS needs both).
-    #[inline]
-    pub fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
-        match self {
-            Bsdf::RoughConductor(b) => b.eval_pdf(wl, wi, wo),
-            Bsdf::RoughDielectric(b) => b.eval_pdf(wl, wi, wo),
-            _ => (self.eval(wl, wi, wo), self.pdf(wl, wi, wo)),
-        }
-    }
-
-    /// Importance-sample `wo`; `u1` picks a lobe, `u2` the direction within it.
-    #[inline]
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        u1: f32,
-        u2: Vec2,
-    ) -> Option<BsdfSample> {
-        dispatch!(self, b => b.sample(wl, wi, u1, u2))
-    }
-
     /// Has a non-delta component, so next-event estimation is worthwhile.
     #[inline]
     pub fn has_smooth(&self) -> bool {
-        match self {
-            Bsdf::Diffuse(_) | Bsdf::RoughConductor(_) | Bsdf::RoughDielectric(_) => true,
-            Bsdf::Conductor(_) | Bsdf::Dielectric(_) => false,
-        }
+        self.flags().smooth
     }
 
     /// Its IOR depends on wavelength: the secondary wavelengths must be terminated first.
     #[inline]
     pub fn is_dispersive(&self) -> bool {
-        match self {
-            Bsdf::Dielectric(b) => b.is_dispersive(),
-            Bsdf::RoughDielectric(b) => b.is_dispersive(),
-            Bsdf::Diffuse(_) | Bsdf::Conductor(_) | Bsdf::RoughConductor(_) => false,
-        }
+        self.flags().dispersive
     }
 }
 

@@ -14,9 +14,9 @@
 //! | `material` or `eta` + `k` | preset name / spectra | `"none"` (η = 0, k = 1) |
 //! | `specular_reflectance` | spectrum (bounded) | 1 |
 
-use super::BsdfSample;
 use super::fresnel::{fresnel_conductor, reflect};
 use super::microfacet::{Microfacet, MicrofacetDistribution};
+use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use glam::{Vec2, Vec3};
 
@@ -60,12 +60,18 @@ impl RoughConductor {
         }
         dh * d.g(wi, wo, h) / (4.0 * wi.z)
     }
+}
 
-    pub fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+impl Bxdf for RoughConductor {
+    fn flags(&self) -> BsdfFlags {
+        BsdfFlags::SMOOTH
+    }
+
+    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
         self.eval_pdf(wl, wi, wo).0
     }
 
-    pub fn pdf(&self, _wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
+    fn pdf(&self, _wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return 0.0;
         }
@@ -77,7 +83,7 @@ impl RoughConductor {
     }
 
     /// `(eval, pdf)` sharing the half vector and the distribution.
-    pub fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
+    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return (SampledSpectrum::ZERO, 0.0);
         }
@@ -95,13 +101,7 @@ impl RoughConductor {
         (self.fresnel(wl, wi.dot(h)) * dg, pdf)
     }
 
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        _u1: f32,
-        u2: Vec2,
-    ) -> Option<BsdfSample> {
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, _u1: f32, u2: Vec2) -> Option<BsdfSample> {
         if wi.z <= 0.0 {
             return None;
         }

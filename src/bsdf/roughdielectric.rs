@@ -25,10 +25,10 @@
 //! | `int_ior`, `ext_ior` | float or preset name; must differ | `"bk7"`, `"air"` |
 //! | `specular_reflectance`, `specular_transmittance` | spectrum (bounded) | 1 |
 
-use super::BsdfSample;
 use super::fresnel::{fresnel_dielectric, reflect, refract};
 use super::ior::Ior;
 use super::microfacet::{Microfacet, MicrofacetDistribution, walter_sampling_scale};
+use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use glam::{Vec2, Vec3};
 
@@ -112,19 +112,6 @@ impl RoughDielectric {
         }
     }
 
-    pub fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
-        self.eval_pdf(wl, wi, wo).0
-    }
-
-    pub fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
-        self.eval_pdf_impl(wl, wi, wo, false).1
-    }
-
-    /// `(eval, pdf)` sharing the half vector, Fresnel and distribution.
-    pub fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
-        self.eval_pdf_impl(wl, wi, wo, true)
-    }
-
     fn eval_pdf_impl(
         &self,
         wl: &SampledWavelengths,
@@ -170,14 +157,27 @@ impl RoughDielectric {
         };
         (spec.eval(wl) * v, pdf)
     }
+}
 
-    pub fn sample(
-        &self,
-        wl: &SampledWavelengths,
-        wi: Vec3,
-        u1: f32,
-        u2: Vec2,
-    ) -> Option<BsdfSample> {
+impl Bxdf for RoughDielectric {
+    fn flags(&self) -> BsdfFlags {
+        BsdfFlags::SMOOTH.dispersive_if(self.is_dispersive())
+    }
+
+    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+        self.eval_pdf(wl, wi, wo).0
+    }
+
+    fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
+        self.eval_pdf_impl(wl, wi, wo, false).1
+    }
+
+    /// `(eval, pdf)` sharing the half vector, Fresnel and distribution.
+    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
+        self.eval_pdf_impl(wl, wi, wo, true)
+    }
+
+    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, u2: Vec2) -> Option<BsdfSample> {
         let ci = wi.z;
         if ci == 0.0 {
             return None;

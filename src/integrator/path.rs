@@ -17,6 +17,7 @@
 //! found by BSDF sampling after a smooth bounce counts zero).
 
 use super::{Stats, Strategy, mis_power};
+use crate::bsdf::Bxdf;
 use crate::geometry::{Frame, Ray, Vec3};
 use crate::light::Emitter;
 use crate::sampling::Sampler;
