@@ -121,7 +121,8 @@ fn every_scene_renders_bit_identically_to_the_recorded_hashes() {
     let file = repo().join("tests/data/render_hashes.txt");
     let now = current();
     if std::env::var_os("NEUMANN_BLESS").is_some() {
-        let mut s = String::from("# key hash (tests/render_hashes.rs; NEUMANN_BLESS=1 re-records)\n");
+        let mut s =
+            String::from("# key hash (tests/render_hashes.rs; NEUMANN_BLESS=1 re-records)\n");
         for (k, v) in &now {
             writeln!(s, "{k} {v}").unwrap();
         }
