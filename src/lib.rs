@@ -16,4 +16,3 @@ pub mod sampling;
 pub mod scene;
 pub mod shape;
 pub mod spectrum;
-pub mod validate;

@@ -1,5 +1,7 @@
 //! The `neumann` command line.
 
+mod app;
+
 use clap::{Parser, Subcommand, ValueEnum};
 use neumann::film::{ExrOptions, OutputColor, RenderInfo};
 use neumann::render::{RenderOptions, render};
@@ -75,19 +77,9 @@ enum Command {
     /// Render a scene to EXR.
     Render(RenderArgs),
     /// Compare a render with a reference (block z-test, mean relative difference).
-    Compare(neumann::compare::cli::CompareArgs),
+    Compare(app::compare::CompareArgs),
     /// Compare every scene with its Mitsuba reference; write validation/report.md and PNGs.
-    Validate {
-        /// Repository root (where scenes/ and validation/ are).
-        #[arg(long, default_value = ".")]
-        repo: PathBuf,
-        /// Only these scenes (names without .json).
-        #[arg(long)]
-        scene: Vec<String>,
-        /// Override the test spp of every scene.
-        #[arg(long)]
-        spp: Option<u32>,
-    },
+    Validate(app::validate::ValidateArgs),
     /// Print the built-in named spectra (conductor presets) for the Mitsuba converter.
     Spectra {
         /// As JSON: {name: {eta: [[λ, v], ...], k: [[λ, v], ...]}}.
@@ -112,24 +104,28 @@ impl Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        None => render_default(),
-        Some(Command::Render(args)) => run_render(&args),
-        Some(Command::Compare(args)) => neumann::compare::cli::run(&args)
-            .map_err(Failure::user)
-            .and_then(|ok| {
-                if ok {
-                    Ok(())
-                } else {
-                    Err(Failure {
+    let result =
+        match cli.command {
+            None => render_default(),
+            Some(Command::Render(args)) => run_render(&args),
+            Some(Command::Compare(args)) => app::compare::run(&args)
+                .map_err(Failure::user)
+                .and_then(|ok| {
+                    ok.then_some(()).ok_or(Failure {
                         msg: "the images disagree".into(),
                         code: 1,
                     })
-                }
-            }),
-        Some(Command::Spectra { json }) => print_spectra(json),
-        Some(Command::Validate { repo, scene, spp }) => run_validate(&repo, &scene, spp),
-    };
+                }),
+            Some(Command::Spectra { json }) => print_spectra(json),
+            Some(Command::Validate(args)) => app::validate::run(&args)
+                .map_err(Failure::user)
+                .and_then(|ok| {
+                    ok.then_some(()).ok_or(Failure {
+                        msg: "some scenes disagree with Mitsuba (see validation/report.md)".into(),
+                        code: 1,
+                    })
+                }),
+        };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
@@ -346,34 +342,4 @@ fn print_spectra(json: bool) -> Result<(), Failure> {
         }
     }
     Ok(())
-}
-
-fn run_validate(repo: &Path, only: &[String], spp: Option<u32>) -> Result<(), Failure> {
-    use neumann::validate;
-    if spp == Some(0) {
-        return Err(Failure::user("--spp must be >= 1"));
-    }
-    let (cases, without) = validate::cases(repo).map_err(Failure::user)?;
-    let mut outcomes = Vec::new();
-    for c in cases
-        .iter()
-        .filter(|c| only.is_empty() || only.contains(&c.name))
-    {
-        eprintln!("neumann: validating {} ...", c.name);
-        outcomes.push(validate::run_case(c, spp, 1.0).map_err(Failure::user)?);
-    }
-    println!("{}", validate::summary_table(&outcomes));
-    validate::write_report(repo, &outcomes, &without).map_err(Failure::user)?;
-    // Scenes listed in validation/pending.json are reported but, as in the test suite, not failed.
-    if outcomes
-        .iter()
-        .all(|o| o.report.pass || o.case.pending.is_some())
-    {
-        Ok(())
-    } else {
-        Err(Failure {
-            msg: "some scenes disagree with Mitsuba (see validation/report.md)".into(),
-            code: 1,
-        })
-    }
 }

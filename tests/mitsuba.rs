@@ -3,19 +3,19 @@
 //! the power to reject a render scaled by 1.01.
 
 mod common;
-use neumann::validate;
+use neumann::compare::cases;
 
 #[test]
 fn every_scene_agrees_with_mitsuba() {
-    let (cases, _) = validate::cases(&common::repo()).unwrap();
-    assert!(!cases.is_empty(), "no references in validation/references");
-    let outcomes: Vec<_> = cases
+    let (all, _) = cases::list(&common::repo()).unwrap();
+    assert!(!all.is_empty(), "no references in validation/references");
+    let outcomes: Vec<_> = all
         .iter()
-        .map(|c| validate::run_case(c, None, 1.0).unwrap())
+        .map(|c| cases::run(c, None, 1.0).unwrap())
         .collect();
-    let table = validate::summary_table(&outcomes);
+    let table = cases::summary_table(&outcomes);
     println!("{table}");
-    for c in cases.iter().filter(|c| {
+    for c in all.iter().filter(|c| {
         c.reference_meta
             .as_ref()
             .is_some_and(|m| m.variance_unreliable())
@@ -48,11 +48,11 @@ fn every_scene_agrees_with_mitsuba() {
 
 #[test]
 fn a_one_percent_brighter_render_fails() {
-    let (cases, _) = validate::cases(&common::repo()).unwrap();
-    let case = cases
+    let (all, _) = cases::list(&common::repo()).unwrap();
+    let case = all
         .iter()
         .find(|c| c.name == "cornell_box")
         .expect("cornell_box reference");
-    let o = validate::run_case(case, None, 1.01).unwrap();
+    let o = cases::run(case, None, 1.01).unwrap();
     assert!(!o.report.pass, "a ×1.01 render passed:\n{}", o.report);
 }

@@ -19,7 +19,7 @@
 //! A channel passes when `p(χ²) > α`, `p_max > α` and `|mean rel. diff| < tolerance` (defaults
 //! α = 0.001, 0.5 %), and every pixel of both images is finite.
 
-pub mod cli;
+pub mod cases;
 pub mod stats;
 mod zmap;
 

@@ -1,6 +1,6 @@
 //! `neumann compare OURS.exr REF.exr`: the block test from the command line.
 
-use super::{CompareOptions, compare_files, load_estimate, write_comparison_png};
+use neumann::compare::{CompareOptions, compare_files, load_estimate, write_comparison_png};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
