@@ -4,8 +4,9 @@
 //!
 //! The x̄ȳz̄ values are the standard CIE 1931 data at 5 nm (the 1 nm table decimated), as used by
 //! both Mitsuba (`src/core/spectrum.cpp`) and its `rgb2spec_opt` fit (`details/cie1931.h`).
-//! The nodes are kept in `f64` for the optimiser ([`super::rgb2spec_opt`]); the renderer reads
-//! `f32` copies rounded from them, which is how Mitsuba's `Float(0.0001299)` literals round too.
+//! The nodes are kept in `f64`, as published and as the coefficient-table fit
+//! (`src/bin/rgb2spec_opt/`) reads them; the renderer reads `f32` copies rounded from them, which
+//! is how Mitsuba's `Float(0.0001299)` literals round too.
 
 // The published constants are kept digit for digit, even where f32 cannot hold them all.
 #![allow(clippy::excessive_precision)]
@@ -43,18 +44,12 @@ pub const SRGB_TO_XYZ: Mat3 = Mat3::from_cols(
     Vec3::new(0.180423, 0.072169, 0.950227),
 );
 
-/// Rows of [`XYZ_TO_SRGB`] in `f64`, as the optimiser's reference data (`xyz_to_srgb` there).
+/// Rows of [`XYZ_TO_SRGB`] in `f64`: the linear-sRGB matching functions are formed from the nodes
+/// in `f64`, and the table fit uses them as its reference data (`xyz_to_srgb` there).
 pub const XYZ_TO_SRGB_F64: [[f64; 3]; 3] = [
     [3.240479, -1.537150, -0.498535],
     [-0.969256, 1.875991, 0.041556],
     [0.055648, -0.204043, 1.057311],
-];
-
-/// Rows of [`SRGB_TO_XYZ`] in `f64`.
-pub const SRGB_TO_XYZ_F64: [[f64; 3]; 3] = [
-    [0.412453, 0.357580, 0.180423],
-    [0.212671, 0.715160, 0.072169],
-    [0.019334, 0.119193, 0.950227],
 ];
 
 /// CIE 1931 2° x̄, ȳ, z̄ at 360, 365, …, 830 nm.

@@ -8,7 +8,6 @@
 pub mod blackbody;
 pub mod cie;
 pub mod rgb2spec;
-pub mod rgb2spec_opt;
 pub mod sampled;
 
 pub use sampled::{LAMBDA_MAX, LAMBDA_MIN, N_LAMBDA, SampledSpectrum, SampledWavelengths};

@@ -2,7 +2,7 @@
 //!
 //! A colour is represented by three coefficients `c` of a quadratic in λ (nm) pushed through a
 //! sigmoid ([`eval_sigmoid`]). The coefficients for every sRGB colour are precomputed on a 3 × 64³
-//! grid by our own optimiser ([`super::rgb2spec_opt`], run by `src/bin/rgb2spec_opt.rs`) under the
+//! grid by our own optimiser (the `rgb2spec_opt` binary, `src/bin/rgb2spec_opt/`) under the
 //! same conditions as Mitsuba's `rgb2spec_opt`, and looked up exactly as Mitsuba's
 //! `rgb2spec_fetch` does (MITSUBA.md §4.2), so that reflectances and RGB emitters match Mitsuba's.
 //!
@@ -277,7 +277,6 @@ fn scaled_fetch(rgb: [f32; 3]) -> Option<([f32; 3], f32)> {
 mod tests {
     use super::*;
     use crate::spectrum::cie::{CIE_Y_NORMALIZATION, d65_norm, rgb_bar};
-    use crate::spectrum::rgb2spec_opt::FitModel;
 
     #[test]
     fn four_lane_sigmoid_matches_the_scalar_one() {
@@ -325,7 +324,6 @@ mod tests {
         // (up to the rounding of x·63/z, which may land just below the node).
         let t = srgb();
         let r = t.res();
-        let m = FitModel::srgb();
         for (i, k, yi, xi) in [
             (0usize, 40usize, 10usize, 20usize),
             (1, 62, 0, 61),
@@ -342,14 +340,6 @@ mod tests {
                 assert!(
                     (got[c] - want[c]).abs() <= 1e-4 * want[c].abs() + 1e-9,
                     "{got:?} {want:?}"
-                );
-            }
-            // The fitted spectrum reproduces the colour.
-            let back = m.spectrum_to_rgb_nm(got);
-            for c in 0..3 {
-                assert!(
-                    (back[c] - rgb[c] as f64).abs() < 1e-4,
-                    "{rgb:?} -> {back:?}"
                 );
             }
         }
@@ -378,41 +368,6 @@ mod tests {
         for (rgb, want) in cases {
             assert_eq!(srgb().fetch(rgb).map(f32::to_bits), want, "{rgb:?}");
         }
-    }
-
-    #[test]
-    fn max_component_ties_go_to_later_index() {
-        // (0.5, 0.5, 0.2): block 1 (green), x = b/g, y = r/g.
-        let t = srgb();
-        let c = t.fetch([0.5, 0.5, 0.2]);
-        let back = FitModel::srgb().spectrum_to_rgb_nm(c);
-        assert!(
-            (back[0] - 0.5).abs() < 1e-3
-                && (back[1] - 0.5).abs() < 1e-3
-                && (back[2] - 0.2).abs() < 1e-3
-        );
-    }
-
-    #[test]
-    fn round_trip_in_gamut() {
-        // fetch → S(λ) → RGB under the fit's own conditions (S as a reflectance under D65 with
-        // unit luminance, Simpson 3/8 on the fine grid) must give the colour back.
-        let t = srgb();
-        let m = FitModel::srgb();
-        let mut worst = 0.0f64;
-        let n = 12;
-        for r in 0..=n {
-            for g in 0..=n {
-                for b in 0..=n {
-                    let rgb = [r, g, b].map(|v| v as f32 / n as f32);
-                    let back = m.spectrum_to_rgb_nm(t.fetch(rgb));
-                    for c in 0..3 {
-                        worst = worst.max((back[c] - rgb[c] as f64).abs());
-                    }
-                }
-            }
-        }
-        assert!(worst < 1e-3, "worst round-trip error {worst}");
     }
 
     /// ∫ L(λ) rgb_bar(λ) dλ · K by the midpoint rule at 0.01 nm.
@@ -484,9 +439,8 @@ mod tests {
     }
 
     #[test]
-    fn unbounded_reproduces_bright_colours() {
-        // (4, 2, 1) as 8 · S with S fitted to (0.5, 0.25, 0.125): S under the fit's conditions
-        // gives the scaled-down colour, so the product is the colour.
+    fn unbounded_scales_bright_colours() {
+        // (4, 2, 1) as 8 · S with S fitted to (0.5, 0.25, 0.125).
         let s = Spectrum::from_rgb_unbounded([4.0, 2.0, 1.0]);
         let Spectrum::Rgb {
             coeffs,
@@ -497,11 +451,9 @@ mod tests {
             panic!()
         };
         assert!(!illuminant && scale == 8.0);
-        let back = FitModel::srgb().spectrum_to_rgb_nm(coeffs);
-        let want = [0.5, 0.25, 0.125];
-        for c in 0..3 {
-            assert!((back[c] - want[c]).abs() < 1e-3, "{back:?}");
-        }
+        // The coefficients are those of the scaled-down colour (that they reproduce it is a test
+        // of the table, beside its fit in `src/bin/rgb2spec_opt/fit.rs`).
+        assert_eq!(coeffs, srgb().fetch([0.5, 0.25, 0.125]));
         let r = Spectrum::from_rgb_reflectance([0.2, 0.4, 0.6]);
         assert!(matches!(
             r,

@@ -1,5 +1,7 @@
 //! Generate the Jakob–Hanika RGB → spectrum coefficient table for sRGB (CIE 1931 2°, D65) with
-//! our own optimiser (`neumann::spectrum::rgb2spec_opt`), matching Mitsuba 3.9.1's `srgb.coeff`.
+//! our own optimiser ([`fit`]), matching Mitsuba 3.9.1's `srgb.coeff`. The renderer embeds the
+//! table written here (`data/srgb.rgb2spec`, read by `neumann::spectrum::rgb2spec`); the fitter
+//! itself is not part of the library.
 //!
 //! ```text
 //! cargo run --release --bin rgb2spec_opt -- [--res 64] [--output data/srgb.rgb2spec]
@@ -8,9 +10,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+mod fit;
+
 use clap::Parser;
+use fit::optimise;
 use indicatif::{ProgressBar, ProgressStyle};
-use neumann::spectrum::rgb2spec_opt::optimise;
 
 #[derive(Parser)]
 #[command(

@@ -39,8 +39,16 @@
 
 use rayon::prelude::*;
 
-use super::cie::{CIE_D65, CIE_SAMPLES, CIE1931_XYZ, SRGB_TO_XYZ_F64, XYZ_TO_SRGB_F64};
-use super::rgb2spec::Rgb2Spec;
+use neumann::spectrum::cie::{CIE_D65, CIE_SAMPLES, CIE1931_XYZ, XYZ_TO_SRGB_F64};
+use neumann::spectrum::rgb2spec::Rgb2Spec;
+
+/// Linear sRGB → XYZ in `f64` (rows; the values of the renderer's `cie::SRGB_TO_XYZ`), the fit's
+/// reference data (`srgb_to_xyz` there).
+const SRGB_TO_XYZ_F64: [[f64; 3]; 3] = [
+    [0.412453, 0.357580, 0.180423],
+    [0.212671, 0.715160, 0.072169],
+    [0.019334, 0.119193, 0.950227],
+];
 
 /// Fine quadrature points: three per 5 nm cell plus one.
 pub const FINE_SAMPLES: usize = (CIE_SAMPLES - 1) * 3 + 1;
@@ -188,16 +196,19 @@ impl FitModel {
         }
     }
 
+    #[cfg(test)]
     /// Normalised wavelengths of the fine grid (including padding).
     pub fn fine_t(&self) -> &[f32; FINE_SAMPLES_PAD] {
         &self.t
     }
 
+    #[cfg(test)]
     /// Per-point RGB weights of the fine grid (including zero padding).
     pub fn rgb_table(&self) -> &[[f32; FINE_SAMPLES_PAD]; 3] {
         &self.rgb_tbl
     }
 
+    #[cfg(test)]
     pub fn whitepoint(&self) -> [f32; 3] {
         self.white
     }
@@ -280,14 +291,15 @@ impl FitModel {
     }
 
     /// RGB, in `f64`, of a spectrum given by *nm* coefficients (as stored in a table) evaluated
-    /// with the renderer's [`eval_sigmoid`](super::rgb2spec::eval_sigmoid) and integrated with
-    /// the fit's quadrature: what the fit promised for that entry.
+    /// with the renderer's `eval_sigmoid` and integrated with the fit's quadrature: what the
+    /// fit promised for that entry (the tests hold the renderer's table to it).
+    #[cfg(test)]
     pub fn spectrum_to_rgb_nm(&self, c_nm: [f32; 3]) -> [f64; 3] {
         let mut acc = [0.0f64; 3];
         let h = (830.0f64 - 360.0) / (FINE_SAMPLES - 1) as f64;
         for i in 0..FINE_SAMPLES {
             let l = (360.0 + i as f64 * h) as f32;
-            let s = super::rgb2spec::eval_sigmoid(c_nm, l) as f64;
+            let s = neumann::spectrum::rgb2spec::eval_sigmoid(c_nm, l) as f64;
             for (j, a) in acc.iter_mut().enumerate() {
                 *a += self.rgb_tbl[j][i] as f64 * s;
             }
@@ -343,6 +355,7 @@ impl FitModel {
         (res, jac)
     }
 
+    #[cfg(test)]
     /// Levenberg–Marquardt from the start value in `c` (updated in place), at most
     /// [`MAX_ITERATIONS`] iterations as in the table; returns the final CIELAB residual norm.
     pub fn fit(&self, target: [f32; 3], c: &mut [f32; 3]) -> f32 {
@@ -354,6 +367,7 @@ impl FitModel {
         self.fit_iter(target, c, MAX_ITERATIONS)
     }
 
+    #[cfg(test)]
     /// [`FitModel::fit`] compiled with hardware FMA (see [`FitModel::fit_slice_fma`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma")]
@@ -694,7 +708,7 @@ mod tests {
     fn slices_reproduce_mitsubas_table_bit_for_bit() {
         // Fit a few slices in full and compare with the embedded table, which
         // tools/check_rgb2spec.py verifies to equal Mitsuba 3.9.1's srgb.coeff exactly.
-        let t = super::super::rgb2spec::srgb();
+        let t = neumann::spectrum::rgb2spec::srgb();
         let res = t.res();
         let m = FitModel::srgb();
         let scale = brightness_axis(res);
@@ -711,6 +725,85 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    // The renderer's table (`data/srgb.rgb2spec`, written by this fit) as the renderer fetches it,
+    // against the fit's own forward model: S(λ) as a reflectance under D65 with unit luminance,
+    // Simpson 3/8 on the fine grid.
+
+    #[test]
+    fn fetched_grid_nodes_reproduce_their_colours() {
+        let t = neumann::spectrum::rgb2spec::srgb();
+        let r = t.res();
+        let m = FitModel::srgb();
+        for (i, k, yi, xi) in [
+            (0usize, 40usize, 10usize, 20usize),
+            (1, 62, 0, 61),
+            (2, 25, 31, 7),
+        ] {
+            let z = t.scale()[k];
+            let mut rgb = [0.0f32; 3];
+            rgb[i] = z;
+            rgb[(i + 1) % 3] = xi as f32 / (r - 1) as f32 * z;
+            rgb[(i + 2) % 3] = yi as f32 / (r - 1) as f32 * z;
+            let back = m.spectrum_to_rgb_nm(t.fetch(rgb));
+            for c in 0..3 {
+                assert!(
+                    (back[c] - rgb[c] as f64).abs() < 1e-4,
+                    "{rgb:?} -> {back:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn max_component_ties_go_to_later_index() {
+        // (0.5, 0.5, 0.2): block 1 (green), x = b/g, y = r/g.
+        let c = neumann::spectrum::rgb2spec::srgb().fetch([0.5, 0.5, 0.2]);
+        let back = FitModel::srgb().spectrum_to_rgb_nm(c);
+        assert!(
+            (back[0] - 0.5).abs() < 1e-3
+                && (back[1] - 0.5).abs() < 1e-3
+                && (back[2] - 0.2).abs() < 1e-3
+        );
+    }
+
+    #[test]
+    fn round_trip_in_gamut() {
+        // fetch → S(λ) → RGB must give the colour back.
+        let t = neumann::spectrum::rgb2spec::srgb();
+        let m = FitModel::srgb();
+        let mut worst = 0.0f64;
+        let n = 12;
+        for r in 0..=n {
+            for g in 0..=n {
+                for b in 0..=n {
+                    let rgb = [r, g, b].map(|v| v as f32 / n as f32);
+                    let back = m.spectrum_to_rgb_nm(t.fetch(rgb));
+                    for c in 0..3 {
+                        worst = worst.max((back[c] - rgb[c] as f64).abs());
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-3, "worst round-trip error {worst}");
+    }
+
+    #[test]
+    fn unbounded_colours_reproduce_their_scaled_down_colour() {
+        // (4, 2, 1) as 8 · S with S fitted to (0.5, 0.25, 0.125): S under the fit's conditions
+        // gives the scaled-down colour, so the product is the colour.
+        let neumann::spectrum::Spectrum::Rgb { coeffs, scale, .. } =
+            neumann::spectrum::Spectrum::from_rgb_unbounded([4.0, 2.0, 1.0])
+        else {
+            panic!()
+        };
+        assert_eq!(scale, 8.0);
+        let back = FitModel::srgb().spectrum_to_rgb_nm(coeffs);
+        let want = [0.5, 0.25, 0.125];
+        for c in 0..3 {
+            assert!((back[c] - want[c]).abs() < 1e-3, "{back:?}");
         }
     }
 }
