@@ -16,7 +16,8 @@
 //! * `sample` returns `None` when it produces no usable direction (back-facing microfacet, a
 //!   reflection below the horizon, zero pdf). Mitsuba returns such samples with weight 0; both end
 //!   the path. So `pdf` integrates to the probability that `sample` succeeds (≤ 1), and it is the
-//!   exact density of the directions returned: every non-delta BSDF passes a χ² test (`chi2.rs`).
+//!   exact density of the directions returned: every non-delta BSDF passes a χ² test
+//!   (`crate::sampling::chi2`, run for each BSDF by `tests.rs`).
 //! * `BsdfSample::eta` is Mitsuba's `bsdf_sample.eta`: η_t/η_i of the refraction sampled (η on
 //!   entering a dielectric, 1/η on leaving), 1 on reflection. Refracted radiance is already scaled
 //!   by 1/η_it² in `eval`/`weight` (radiance mode); the integrator's Russian roulette multiplies
@@ -41,9 +42,6 @@ pub mod ior;
 pub mod microfacet;
 pub mod roughconductor;
 pub mod roughdielectric;
-
-#[cfg(test)]
-pub mod chi2;
 
 pub use conductor::Conductor;
 pub use dielectric::Dielectric;
@@ -156,129 +154,4 @@ pub fn cos_theta(w: Vec3) -> f32 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::bsdf::chi2::{self, Chi2Config};
-    use crate::sampling::{Sampler, warp};
-    use crate::spectrum::Spectrum;
-
-    fn diffuse() -> Bsdf {
-        Bsdf::Diffuse(Diffuse {
-            reflectance: Spectrum::Constant(0.7),
-        })
-    }
-
-    #[test]
-    fn chi2_diffuse() {
-        let wl = SampledWavelengths::fixed([550.0; 4]);
-        let b = diffuse();
-        for wi in chi2::incident_directions(false) {
-            let r = chi2::assert_chi2(
-                &format!("diffuse wi={wi}"),
-                &Chi2Config::default(),
-                |rng: &mut Sampler| {
-                    b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
-                        .map(|s| s.wo)
-                },
-                |wo| b.pdf(&wl, wi, wo),
-            );
-            assert!((r.integral - 1.0).abs() < 1e-4 && r.success == 1.0, "{r:?}");
-        }
-    }
-
-    #[test]
-    fn diffuse_consistency_reciprocity_and_sidedness() {
-        let wl = SampledWavelengths::fixed([450.0, 550.0, 650.0, 750.0]);
-        let b = diffuse();
-        for wi in chi2::incident_directions(false) {
-            chi2::check_sample_consistency(
-                &format!("diffuse {wi}"),
-                2000,
-                |u1, u2| b.sample(&wl, wi, u1, u2),
-                |wo| b.eval(&wl, wi, wo),
-                |wo| b.pdf(&wl, wi, wo),
-                |wo| b.eval_pdf(&wl, wi, wo),
-            );
-        }
-        let mut rng = Sampler::from_u64(1);
-        for _ in 0..100 {
-            let wi = warp::square_to_cosine_hemisphere(rng.next_2d());
-            let wo = warp::square_to_cosine_hemisphere(rng.next_2d());
-            let (a, c) = (b.eval(&wl, wi, wo)[0] / wo.z, b.eval(&wl, wo, wi)[0] / wi.z);
-            assert!((a - c).abs() < 1e-6 && (a - 0.7 / std::f32::consts::PI).abs() < 1e-6);
-            let below = Vec3::new(wo.x, wo.y, -wo.z);
-            assert_eq!(b.eval(&wl, below, wi), SampledSpectrum::ZERO);
-            assert_eq!(b.eval(&wl, wi, below), SampledSpectrum::ZERO);
-            assert!(b.sample(&wl, below, 0.5, rng.next_2d()).is_none());
-        }
-    }
-
-    #[test]
-    fn flags_per_variant() {
-        use crate::bsdf::ior::{conductor_preset, sellmeier_preset};
-        let (eta, k) = conductor_preset("none").unwrap();
-        let one = Spectrum::Constant(1.0);
-        let conductor = Bsdf::Conductor(Conductor {
-            eta: eta.clone(),
-            k: k.clone(),
-            specular_reflectance: one.clone(),
-        });
-        let rough_conductor = Bsdf::RoughConductor(RoughConductor {
-            distribution: MicrofacetDistribution::default(),
-            alpha_u: 0.1,
-            alpha_v: 0.1,
-            sample_visible: true,
-            eta,
-            k,
-            specular_reflectance: one.clone(),
-        });
-        let glass = |int_ior| Dielectric {
-            int_ior,
-            ext_ior: Ior::Constant(1.0),
-            specular_reflectance: one.clone(),
-            specular_transmittance: one.clone(),
-        };
-        let rough_glass = |int_ior| RoughDielectric {
-            distribution: MicrofacetDistribution::Ggx,
-            alpha_u: 0.1,
-            alpha_v: 0.1,
-            sample_visible: true,
-            int_ior,
-            ext_ior: Ior::Constant(1.0),
-            specular_reflectance: one.clone(),
-            specular_transmittance: one.clone(),
-        };
-        let bk7 = sellmeier_preset("bk7").unwrap();
-        assert_eq!(
-            MicrofacetDistribution::default(),
-            MicrofacetDistribution::Beckmann
-        );
-        let cases = [
-            (diffuse(), true, false),
-            (conductor, false, false),
-            (rough_conductor, true, false),
-            (Bsdf::Dielectric(glass(Ior::Constant(1.5))), false, false),
-            (Bsdf::Dielectric(glass(bk7)), false, true),
-            (
-                Bsdf::RoughDielectric(rough_glass(Ior::Constant(1.5))),
-                true,
-                false,
-            ),
-            (Bsdf::RoughDielectric(rough_glass(bk7)), true, true),
-        ];
-        let wl = SampledWavelengths::fixed([550.0; 4]);
-        let wi = Vec3::new(0.3, 0.2, 0.933).normalize();
-        for (b, smooth, dispersive) in cases {
-            assert_eq!(b.has_smooth(), smooth, "{b:?}");
-            assert_eq!(b.is_dispersive(), dispersive, "{b:?}");
-            // Delta BSDFs: delta samples and zero eval/pdf; the others the opposite.
-            let s = b.sample(&wl, wi, 0.5, Vec2::new(0.3, 0.7)).unwrap();
-            assert_eq!(s.delta, !smooth);
-            if !smooth {
-                assert_eq!(b.eval_pdf(&wl, wi, s.wo), (SampledSpectrum::ZERO, 0.0));
-            } else {
-                assert!(b.pdf(&wl, wi, s.wo) > 0.0);
-            }
-        }
-    }
-}
+mod tests;

@@ -133,9 +133,11 @@ impl RoughConductor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bsdf::chi2::{self, Chi2Config};
+    use crate::bsdf::Bsdf;
     use crate::bsdf::ior::conductor_preset;
+    use crate::bsdf::tests::{check_sample_consistency, chi2_bsdf, incident_directions};
     use crate::sampling::Sampler;
+    use crate::sampling::chi2::{self, Chi2Config, Sphere};
 
     pub(crate) fn rough(
         distribution: MicrofacetDistribution,
@@ -159,8 +161,8 @@ mod tests {
     /// Sampling all normals shares D and the φ warp with eval: fewer roughnesses suffice.
     const ROUGHNESS_ALL_NORMALS: [(f32, f32); 2] = [(0.6, 0.6), (0.1, 0.4)];
 
+    /// Every roughness at every incidence: one χ² run each.
     fn chi2_all(distribution: MicrofacetDistribution, sample_visible: bool) {
-        let wl = SampledWavelengths::fixed([550.0; 4]);
         let roughness: &[(f32, f32)] = if sample_visible {
             &ROUGHNESS
         } else {
@@ -173,20 +175,11 @@ mod tests {
                 k: Spectrum::Constant(3.0),
                 ..rough(distribution, au, av, sample_visible)
             };
-            for wi in chi2::incident_directions(false) {
-                let name = format!(
-                    "roughconductor {distribution:?} vis={sample_visible} α=({au},{av}) wi={wi}"
-                );
-                chi2::assert_chi2(
-                    &name,
-                    &Chi2Config::default(),
-                    |rng: &mut Sampler| {
-                        b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
-                            .map(|s| s.wo)
-                    },
-                    |wo| b.pdf(&wl, wi, wo),
-                );
-            }
+            chi2_bsdf(
+                &format!("roughconductor {distribution:?} vis={sample_visible} α=({au},{av})"),
+                &Bsdf::RoughConductor(b),
+                &incident_directions(false),
+            );
         }
     }
 
@@ -218,8 +211,8 @@ mod tests {
             for visible in [true, false] {
                 for (au, av) in ROUGHNESS {
                     let b = rough(kind, au, av, visible);
-                    for wi in chi2::incident_directions(false) {
-                        chi2::check_sample_consistency(
+                    for wi in incident_directions(false) {
+                        check_sample_consistency(
                             &format!("{kind:?} {visible} {au} {av} {wi}"),
                             3000,
                             |u1, u2| b.sample(&wl, wi, u1, u2),
@@ -362,16 +355,16 @@ mod tests {
             ..rough(MicrofacetDistribution::Beckmann, 0.6, 0.6, true)
         };
         let d = b.distr();
-        let wi = chi2::incident_directions(false)[2];
+        let wi = incident_directions(false)[2];
         let sample = |rng: &mut Sampler| {
             b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
                 .map(|s| s.wo)
         };
-        let cfg = Chi2Config::default();
-        let mitsuba = chi2::chi2_test(&cfg, sample, |wo| {
+        let (grid, cfg) = (Sphere::default(), Chi2Config::default());
+        let mitsuba = chi2::chi2_test(&grid, &cfg, sample, |wo| {
             b.pdf(&wl, wi, wo) * d.g1(wi, Vec3::Z) / d.g1_exact(wi)
         });
         assert!(mitsuba.p_value < 1e-20, "{mitsuba:?}");
-        chi2::assert_chi2("exact G1", &cfg, sample, |wo| b.pdf(&wl, wi, wo));
+        chi2::assert_chi2("exact G1", &grid, &cfg, sample, |wo| b.pdf(&wl, wi, wo));
     }
 }

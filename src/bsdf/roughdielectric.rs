@@ -225,8 +225,9 @@ impl RoughDielectric {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bsdf::chi2::{self, Chi2Config};
+    use crate::bsdf::Bsdf;
     use crate::bsdf::ior::sellmeier_preset;
+    use crate::bsdf::tests::{check_sample_consistency, chi2_bsdf, incident_directions};
     use crate::sampling::Sampler;
 
     fn rough(
@@ -251,29 +252,19 @@ mod tests {
     /// Sampling all normals shares D and the φ warp with eval: fewer roughnesses suffice.
     const ROUGHNESS_ALL_NORMALS: [(f32, f32); 2] = [(0.6, 0.6), (0.1, 0.4)];
 
+    /// Every roughness at every incidence, from outside and inside: one χ² run each.
     fn chi2_all(distribution: MicrofacetDistribution, sample_visible: bool) {
-        let wl = SampledWavelengths::fixed([550.0; 4]);
         let roughness: &[(f32, f32)] = if sample_visible {
             &ROUGHNESS
         } else {
             &ROUGHNESS_ALL_NORMALS
         };
         for &(au, av) in roughness {
-            let b = rough(distribution, au, av, sample_visible);
-            for wi in chi2::incident_directions(true) {
-                let name = format!(
-                    "roughdielectric {distribution:?} vis={sample_visible} α=({au},{av}) wi={wi}"
-                );
-                chi2::assert_chi2(
-                    &name,
-                    &Chi2Config::default(),
-                    |rng: &mut Sampler| {
-                        b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
-                            .map(|s| s.wo)
-                    },
-                    |wo| b.pdf(&wl, wi, wo),
-                );
-            }
+            chi2_bsdf(
+                &format!("roughdielectric {distribution:?} vis={sample_visible} α=({au},{av})"),
+                &Bsdf::RoughDielectric(rough(distribution, au, av, sample_visible)),
+                &incident_directions(true),
+            );
         }
     }
 
@@ -308,8 +299,8 @@ mod tests {
                         specular_transmittance: Spectrum::Constant(0.6),
                         ..rough(kind, au, av, visible)
                     };
-                    for wi in chi2::incident_directions(true) {
-                        chi2::check_sample_consistency(
+                    for wi in incident_directions(true) {
+                        check_sample_consistency(
                             &format!("{kind:?} {visible} {au} {av} {wi}"),
                             3000,
                             |u1, u2| b.sample(&wl, wi, u1, u2),

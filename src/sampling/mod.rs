@@ -5,6 +5,9 @@
 
 pub mod warp;
 
+#[cfg(test)]
+pub mod chi2;
+
 use glam::Vec2;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
