@@ -222,7 +222,7 @@ fn bench_samples() {
     let grid = Sphere {
         n_theta: 30,
         n_phi: 60,
-        quad: 6,
+        ..Sphere::default()
     };
     for (name, b) in [
         (

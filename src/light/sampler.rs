@@ -64,6 +64,8 @@ impl LightSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::chi2;
+
     #[test]
     fn proportional_and_fallback() {
         let s = LightSampler::new(&[1.0, 3.0]);
@@ -74,5 +76,24 @@ mod tests {
         assert!((u.pmf(2) - 1.0 / 3.0).abs() < 1e-7);
         let z = LightSampler::new(&[0.0, 2.0]);
         assert_eq!(z.sample(0.0), Some((1, 1.0)));
+    }
+
+    /// The light chosen follows the pmf (the χ² driver over the lights); the light of power 0 is
+    /// never chosen (drawing it would be an impossible sample).
+    #[test]
+    fn chi2_sample() {
+        let s = LightSampler::new(&[1.0, 3.0, 0.0, 0.5, 7.0, 0.01]);
+        chi2::assert_chi2(
+            "light sampler",
+            &chi2::Discrete { n: 6 },
+            &chi2::Chi2Config::default(),
+            |rng| {
+                s.sample(rng.next_1d()).map(|(i, p)| {
+                    assert_eq!(p, s.pmf(i));
+                    i
+                })
+            },
+            |i| s.pmf(i),
+        );
     }
 }

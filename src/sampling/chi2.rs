@@ -27,8 +27,8 @@ use glam::Vec3;
 use std::f64::consts::PI;
 
 /// Upper bound on the number of χ² runs at [`SIGNIFICANCE`] in the whole test suite (Bonferroni
-/// correction): 112 BSDF runs (`bsdf/`), 6 shape direction samplers (`shape/tests.rs`) and the
-/// wavelength sampler (`spectrum/sampled.rs`) are 119.
+/// correction): 112 BSDF runs (`bsdf/`), 6 shape direction samplers (`shape/tests.rs`), the
+/// wavelength sampler (`spectrum/sampled.rs`) and the light sampler (`light/sampler.rs`) are 120.
 pub const CHI2_RUNS: usize = 120;
 /// Per-run rejection threshold for the p-value.
 pub const SIGNIFICANCE: f64 = 0.01 / CHI2_RUNS as f64;
@@ -58,6 +58,9 @@ pub struct Sphere {
     pub n_phi: usize,
     /// Gauss–Legendre nodes per cell and dimension.
     pub quad: usize,
+    /// Most 2×2 subdivisions of a cell. A density with a hard edge (the outline of a shape)
+    /// needs more than a lobe: the error of a cell cut by the edge only shrinks with its area.
+    pub max_depth: u32,
 }
 
 impl Default for Sphere {
@@ -66,6 +69,7 @@ impl Default for Sphere {
             n_theta: 20,
             n_phi: 40,
             quad: 6,
+            max_depth: 6,
         }
     }
 }
@@ -84,7 +88,14 @@ impl Domain for Sphere {
     }
 
     fn integrate(&self, n: f64, density: &dyn Fn(Vec3) -> f64) -> Vec<f64> {
-        integrate_cells(self.n_theta, self.n_phi, self.quad, n, density)
+        integrate_cells(
+            self.n_theta,
+            self.n_phi,
+            self.quad,
+            self.max_depth,
+            n,
+            density,
+        )
     }
 
     fn describe(&self, bin: usize) -> String {
@@ -210,7 +221,8 @@ pub struct Chi2Result {
     pub success: f64,
     /// Samples outside the domain (not finite, out of range).
     pub outside: usize,
-    /// A sample landed outside the domain or in a bin whose expected count is 0.
+    /// A sample landed outside the domain, or where the density is 0 (in a bin whose expected
+    /// count is 0).
     pub impossible: bool,
     /// The worst bins, for diagnosis: (bin, observed, expected).
     pub worst: Vec<(String, f64, f64)>,
@@ -334,6 +346,7 @@ pub fn integrate_cells(
     n_theta: usize,
     n_phi: usize,
     quad: usize,
+    max_depth: u32,
     n: f64,
     f: &dyn Fn(Vec3) -> f64,
 ) -> Vec<f64> {
@@ -346,7 +359,7 @@ pub fn integrate_cells(
             let rect = (t0, t0 + dt, p0, p0 + dp);
             let coarse = gl_rect(&gl, f, rect.0, rect.1, rect.2, rect.3);
             let tol = (1e-2 + 1e-3 * (coarse.abs() * n).sqrt()) / n;
-            cells[i * n_phi + j] = adaptive_rect(&gl, f, rect, coarse, tol, 6);
+            cells[i * n_phi + j] = adaptive_rect(&gl, f, rect, coarse, tol, max_depth);
         }
     }
     cells
@@ -354,7 +367,7 @@ pub fn integrate_cells(
 
 /// ∫ f dω over the sphere (adaptive, absolute error ~1e-7).
 pub fn integrate_sphere(f: impl Fn(Vec3) -> f64) -> f64 {
-    integrate_cells(30, 60, 6, 1e10, &f).iter().sum()
+    integrate_cells(30, 60, 6, 6, 1e10, &f).iter().sum()
 }
 
 #[inline]
@@ -378,21 +391,27 @@ pub fn chi2_test<D: Domain, P: Into<f64>>(
 ) -> Chi2Result {
     let n = cfg.samples as f64;
     let t0 = std::time::Instant::now();
-    let expected: Vec<f64> = domain
-        .integrate(n, &|p| pdf(p).into())
-        .iter()
-        .map(|e| e * n)
-        .collect();
+    let pdf = |p| pdf(p).into();
+    let expected: Vec<f64> = domain.integrate(n, &pdf).iter().map(|e| e * n).collect();
     let integral = expected.iter().sum::<f64>() / n;
     let t_int = t0.elapsed().as_secs_f64();
     let mut observed = vec![0.0f64; domain.bins()];
     let mut rng = Sampler::from_u64(cfg.seed);
-    let (mut failed, mut outside) = (0.0, 0usize);
+    let (mut failed, mut outside, mut at_zero) = (0.0, 0usize, 0usize);
     for _ in 0..cfg.samples {
-        match sample(&mut rng).map(|p| domain.bin(p)) {
-            Some(Some(b)) => observed[b] += 1.0,
-            Some(None) => outside += 1,
-            None => failed += 1.0,
+        let Some(p) = sample(&mut rng) else {
+            failed += 1.0;
+            continue;
+        };
+        let Some(b) = domain.bin(p) else {
+            outside += 1;
+            continue;
+        };
+        observed[b] += 1.0;
+        // In a bin that integrates to 0: impossible if the density is 0 at the sample too (else
+        // the quadrature missed a sliver of the density at the bin's corner; it is pooled).
+        if expected[b] == 0.0 && pdf(p) == 0.0 {
+            at_zero += 1;
         }
     }
     let t_sample = t0.elapsed().as_secs_f64() - t_int;
@@ -411,7 +430,7 @@ pub fn chi2_test<D: Domain, P: Into<f64>>(
         failed,
         usize::MAX,
     ));
-    let impossible = outside > 0 || bins.iter().any(|&(e, o, _)| e == 0.0 && o > 0.0);
+    let impossible = outside > 0 || at_zero > 0;
     bins.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut chi2, mut dof_bins) = (0.0, 0usize);
     let (mut pool_e, mut pool_o) = (0.0, 0.0);
@@ -490,8 +509,8 @@ pub fn assert_chi2<D: Domain, P: Into<f64>>(
     assert!(
         r.p_value > cfg.significance,
         "{name}: χ² test rejected the sampler: p = {:.3e} (threshold {:.1e}), χ² = {:.1}, \
-         dof = {}, ∫pdf = {:.5}, success rate = {:.5}, impossible sample = {}; worst bins \
-         (bin, observed, expected): {:?}",
+         dof = {}, ∫pdf = {:.5}, success rate = {:.5}, impossible sample = {} ({} outside the \
+         domain); worst bins (bin, observed, expected): {:?}",
         r.p_value,
         cfg.significance,
         r.chi2,
@@ -499,6 +518,7 @@ pub fn assert_chi2<D: Domain, P: Into<f64>>(
         r.integral,
         r.success,
         r.impossible,
+        r.outside,
         r.worst
     );
     r

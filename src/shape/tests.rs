@@ -4,6 +4,7 @@
 use super::*;
 use crate::accel::Geometry;
 use crate::geometry::{Mat4, Ray, Transform};
+use crate::sampling::chi2::{self, Chi2Config, Discrete};
 use crate::sampling::{Sampler, warp};
 use disk::DiskFrame;
 use std::f32::consts::PI;
@@ -491,22 +492,6 @@ fn spawned_rays_stay_inside_near_sharp_edges() {
 // ---------------------------------------------------------------------------------------------
 // Sampling
 
-/// χ² statistic with its degrees of freedom, and the 99.9th percentile threshold (Wilson–Hilferty).
-fn chi2_ok(observed: &[f64], expected: &[f64]) -> bool {
-    let mut chi2 = 0.0;
-    let mut dof = 0;
-    for (o, e) in observed.iter().zip(expected) {
-        if *e > 0.0 {
-            chi2 += (o - e) * (o - e) / e;
-            dof += 1;
-        }
-    }
-    let k = (dof - 1) as f64;
-    let z = 3.09; // 99.9 %
-    let thresh = k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3);
-    chi2 < thresh
-}
-
 #[test]
 fn mesh_sample_area_is_uniform_by_area() {
     // Triangles of very different areas, and one degenerate, which must never be picked.
@@ -515,30 +500,32 @@ fn mesh_sample_area_is_uniform_by_area() {
     let last = (m.positions.len() - 1) as u32;
     m.indices.push([last, last, last]);
     let shape = Shape::mesh(m.clone()).unwrap();
-    let n = 200_000;
-    let mut counts = vec![0.0f64; m.indices.len()];
-    let mut rng = Sampler::from_u64(11);
     let total = shape.area() as f64;
     let cdf = match &shape.cache {
         ShapeCache::Mesh(c) => c,
         _ => unreachable!(),
     };
-    for _ in 0..n {
+    // The triangle chosen follows the areas (the degenerate one has probability 0, so drawing it
+    // is an impossible sample). α = 0.001, this test's own level since before the suite's
+    // Bonferroni family.
+    let cfg = Chi2Config {
+        significance: 1e-3,
+        ..Default::default()
+    };
+    let sample = |rng: &mut Sampler| {
         let u = rng.next_2d();
         let ps = shape.sample_area(u);
         let (f, _) = cdf.sample_reuse(u.y);
-        counts[f] += 1.0;
         let [p0, p1, p2] = m.triangle(f);
         // On that triangle, pdf = 1/A.
         let nrm = (p1 - p0).cross(p2 - p0).normalize();
         assert!((ps.p - p0).dot(nrm).abs() < 1e-5);
         assert!(approx(ps.pdf, (1.0 / total) as f32, 1e-5));
-    }
-    let expected: Vec<f64> = (0..m.indices.len())
-        .map(|i| n as f64 * m.triangle_area(i) as f64 / total)
-        .collect();
-    assert_eq!(counts[m.indices.len() - 1], 0.0);
-    assert!(chi2_ok(&counts, &expected));
+        Some(f)
+    };
+    let area = |f: usize| m.triangle_area(f) as f64 / total;
+    let domain = Discrete { n: m.indices.len() };
+    chi2::assert_chi2("mesh triangle choice", &domain, &cfg, sample, area);
 }
 
 #[test]
@@ -578,6 +565,11 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
     let td = tf(Mat4::from_translation(Vec3::new(0.2, 0.1, 1.0))
         * Mat4::from_rotation_y(-0.4)
         * Mat4::from_scale(Vec3::splat(0.6)));
+    // A box around the point, off centre: every direction meets one of its twelve triangles.
+    let tc = tf(Mat4::from_translation(Vec3::new(0.3, -0.2, 0.1))
+        * Mat4::from_rotation_z(0.5)
+        * Mat4::from_rotation_x(0.3)
+        * Mat4::from_scale(Vec3::new(1.0, 0.7, 1.3)));
     vec![
         (
             "sphere outside",
@@ -613,6 +605,11 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
             Shape::new(ShapeKind::Disk(Disk::new(td, true).unwrap())).unwrap(),
             Vec3::ZERO,
         ),
+        (
+            "cube inside",
+            Shape::mesh(Mesh::cube(&tc)).unwrap(),
+            Vec3::ZERO,
+        ),
     ]
 }
 
@@ -626,6 +623,39 @@ fn sample_direction_pdf_matches_pdf_direction() {
             assert!((r + ds.wi * ds.dist - ds.p).length() < 1e-3 * ds.dist);
             let pdf = s.pdf_direction(r, ds.p, ds.n);
             assert!(approx(ds.pdf, pdf, 1e-3), "{name}: {} vs {pdf}", ds.pdf);
+        }
+    }
+}
+
+/// The sphere grid for shape direction sampling. The densities have hard outlines (the cone of a
+/// sphere, the rim of a disk), which quadrature resolves only slowly: a finer grid, more nodes and
+/// deeper refinement than for BSDF lobes (∫pdf then within 3e-5 of 1 in every case; ≤ 2e-4 off on
+/// the default grid).
+const OUTLINES: chi2::Sphere = chi2::Sphere {
+    n_theta: 40,
+    n_phi: 80,
+    quad: 8,
+    max_depth: 10,
+};
+
+/// The directions drawn follow `pdf_direction` at the point each one meets (the χ² driver on the
+/// sphere of directions). The far sphere is left out: its 0.2° cone lies inside one grid cell.
+#[test]
+fn chi2_sample_direction() {
+    for (name, s, r) in pdf_cases().into_iter().filter(|c| c.0 != "sphere far") {
+        let g = Geometry::new(vec![s]);
+        let s = g.shape(0);
+        let pdf = |w| match g.intersect(&Ray::new(r, w), f32::INFINITY) {
+            Some(it) => s.pdf_direction(r, it.p, it.ng),
+            None => 0.0,
+        };
+        let sample = |rng: &mut Sampler| s.sample_direction(r, rng.next_2d()).map(|ds| ds.wi);
+        let cfg = Chi2Config::default();
+        chi2::assert_chi2(&format!("shape {name}"), &OUTLINES, &cfg, sample, pdf);
+        // Power: a density 1 % too low (an area 1 % too large) is rejected.
+        if name == "disk" {
+            let r = chi2::chi2_test(&OUTLINES, &cfg, sample, |w| 0.99 * pdf(w));
+            assert!(r.p_value < 1e-12, "{r:?}");
         }
     }
 }

@@ -216,6 +216,7 @@ impl SampledWavelengths {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::chi2;
 
     #[test]
     fn visible_pdf_matches_mitsuba_values() {
@@ -285,6 +286,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Every lane follows the visible density (the χ² driver on a 1-D histogram of 5 nm bins).
+    /// Each sample takes a lane at random, so that all four shifts are tested while the samples
+    /// stay independent (the lanes of one `u` are stratified, not independent).
+    #[test]
+    fn chi2_sample_visible() {
+        chi2::assert_chi2(
+            "wavelengths sample_visible",
+            &chi2::Line::new(LAMBDA_MIN, LAMBDA_MAX, 94),
+            &chi2::Chi2Config::default(),
+            |rng| {
+                let wl = SampledWavelengths::sample_visible(rng.next_1d());
+                Some(wl.lambda[(rng.next_1d() * N_LAMBDA as f32) as usize])
+            },
+            visible_pdf,
+        );
+        // Power: the same samples against a density 1 % steeper in λ are rejected.
+        let r = chi2::chi2_test(
+            &chi2::Line::new(LAMBDA_MIN, LAMBDA_MAX, 94),
+            &chi2::Chi2Config::default(),
+            |rng| Some(sample_visible(rng.next_1d())),
+            |l| visible_pdf(l) * (1.0 + 0.01 * (l - 595.0) / 235.0),
+        );
+        assert!(r.p_value < chi2::SIGNIFICANCE, "{r:?}");
     }
 
     #[test]
