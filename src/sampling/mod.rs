@@ -31,6 +31,9 @@
 
 pub mod warp;
 
+#[cfg(test)]
+pub mod chi2;
+
 use glam::{UVec2, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
