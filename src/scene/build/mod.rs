@@ -1,0 +1,254 @@
+//! From the description to the render scene: resolves references, checks every value's range
+//! (errors carry the JSON path), loads meshes, builds the BVH and the light sampler.
+
+//!
+//! One `impl Builder` block per part of the description: [`spectrum`], [`transform`], [`bsdf`],
+//! [`shape`] and [`sensor`]; this file holds the value checks they share and [`build`] itself.
+
+mod bsdf;
+mod sensor;
+mod shape;
+mod spectrum;
+mod transform;
+
+use super::desc::*;
+use super::{Scene, SceneError};
+use crate::accel::Geometry;
+use crate::bsdf::{Bsdf, Diffuse};
+use crate::geometry::Vec3;
+use crate::light::{
+    AreaLight, ConstantLight, DirectionalLight, Emitter, Light, LightSampler, PointLight,
+};
+use crate::spectrum::Spectrum;
+use std::collections::HashMap;
+use std::path::Path;
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+/// How a spectrum-valued parameter is read (STYLE.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    /// Reflectance-like, bounded in [0, 1]; a number is a constant.
+    Reflectance,
+    /// Unbounded, e.g. a complex IOR's η or k; a number is a constant; RGB is refused
+    /// (Mitsuba clamps RGB IORs to [0, 1] silently, pitfall 4).
+    Unbounded,
+    /// Emission; a number v means v·D65 and RGB is D65-based (Mitsuba §4.3).
+    Illuminant,
+}
+
+struct Builder<'a> {
+    desc: &'a SceneDesc,
+    file: &'a Path,
+    base_dir: &'a Path,
+    bsdfs: Vec<Bsdf>,
+    named_bsdf: HashMap<String, u32>,
+}
+
+/// Build the render scene from a parsed description.
+pub fn build(desc: &SceneDesc, file: &Path, base_dir: &Path) -> Result<Scene> {
+    let mut b = Builder {
+        desc,
+        file,
+        base_dir,
+        bsdfs: Vec::new(),
+        named_bsdf: HashMap::new(),
+    };
+    b.build()
+}
+
+fn fmt_num(v: f32) -> String {
+    format!("{v}")
+}
+
+impl Builder<'_> {
+    fn err(&self, path: impl Into<String>, msg: impl Into<String>) -> SceneError {
+        SceneError::new(self.file, path, msg)
+    }
+
+    fn check(&self, ok: bool, path: &str, msg: impl FnOnce() -> String) -> Result<()> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.err(path, msg()))
+        }
+    }
+
+    fn finite(&self, v: f32, path: &str) -> Result<f32> {
+        self.check(v.is_finite(), path, || {
+            format!("must be a finite number, got {v}")
+        })?;
+        Ok(v)
+    }
+
+    fn positive(&self, v: f32, path: &str) -> Result<f32> {
+        self.check(v.is_finite() && v > 0.0, path, || {
+            format!("must be > 0, got {}", fmt_num(v))
+        })?;
+        Ok(v)
+    }
+
+    fn non_negative(&self, v: f32, path: &str) -> Result<f32> {
+        self.check(v.is_finite() && v >= 0.0, path, || {
+            format!("must be >= 0, got {}", fmt_num(v))
+        })?;
+        Ok(v)
+    }
+
+    fn vec3(&self, v: [f32; 3], path: &str) -> Result<Vec3> {
+        self.check(v.iter().all(|x| x.is_finite()), path, || {
+            format!("must be finite, got {v:?}")
+        })?;
+        Ok(Vec3::from_array(v))
+    }
+
+    fn build(&mut self) -> Result<Scene> {
+        let desc = self.desc;
+        let mut shapes = Vec::with_capacity(desc.shapes.len());
+        let mut shape_bsdf = Vec::with_capacity(desc.shapes.len());
+        let mut shape_light = Vec::with_capacity(desc.shapes.len());
+        let mut lights = Vec::new();
+        let mut black: Option<u32> = None;
+        let mut grey: Option<u32> = None;
+
+        for (i, sd) in desc.shapes.iter().enumerate() {
+            let path = format!("shapes[{i}]");
+            let shape = self.shape(sd, &path)?;
+            let c = sd.common();
+            let emitter = match c.emitter {
+                Some(e) => Some(self.spectrum(
+                    &e.radiance,
+                    Role::Illuminant,
+                    &format!("{path}.emitter.radiance"),
+                )?),
+                None => None,
+            };
+            let bsdf = match c.bsdf {
+                Some(r) => self.bsdf_ref(r, &format!("{path}.bsdf"))?,
+                // Mitsuba: black for emitters, diffuse 0.5 otherwise.
+                None if emitter.is_some() => *black.get_or_insert_with(|| {
+                    self.bsdfs.push(Bsdf::Diffuse(Diffuse {
+                        reflectance: Spectrum::Constant(0.0),
+                    }));
+                    (self.bsdfs.len() - 1) as u32
+                }),
+                None => *grey.get_or_insert_with(|| {
+                    self.bsdfs.push(Bsdf::Diffuse(Diffuse {
+                        reflectance: Spectrum::Constant(0.5),
+                    }));
+                    (self.bsdfs.len() - 1) as u32
+                }),
+            };
+            shape_bsdf.push(bsdf);
+            shape_light.push(emitter.map(|radiance| {
+                lights.push(Light::Area(AreaLight {
+                    shape: i as u32,
+                    radiance,
+                }));
+                lights.len() - 1
+            }));
+            shapes.push(shape);
+        }
+
+        let mut env_lights = Vec::new();
+        for (i, ed) in desc.emitters.iter().enumerate() {
+            let path = format!("emitters[{i}]");
+            let light = match ed {
+                EmitterDesc::Point(p) => Light::Point(PointLight {
+                    position: self.vec3(p.position, &format!("{path}.position"))?,
+                    intensity: self.spectrum(
+                        &p.intensity,
+                        Role::Illuminant,
+                        &format!("{path}.intensity"),
+                    )?,
+                }),
+                EmitterDesc::Directional(dl) => {
+                    let d = self.vec3(dl.direction, &format!("{path}.direction"))?;
+                    self.check(d.length() > 0.0, &format!("{path}.direction"), || {
+                        "must not be zero".into()
+                    })?;
+                    Light::Directional(DirectionalLight {
+                        direction: d.normalize(),
+                        irradiance: self.spectrum(
+                            &dl.irradiance,
+                            Role::Illuminant,
+                            &format!("{path}.irradiance"),
+                        )?,
+                    })
+                }
+                EmitterDesc::Constant(cd) => {
+                    // Mitsuba allows one environment emitter per scene.
+                    if !env_lights.is_empty() {
+                        return Err(
+                            self.err(path, "only one `constant` environment emitter is allowed")
+                        );
+                    }
+                    env_lights.push(lights.len());
+                    Light::Constant(ConstantLight {
+                        radiance: self.spectrum(
+                            &cd.radiance,
+                            Role::Illuminant,
+                            &format!("{path}.radiance"),
+                        )?,
+                    })
+                }
+            };
+            lights.push(light);
+        }
+
+        // Named spectra and BSDFs that nothing references are still checked, so a typo in one
+        // is reported rather than ignored. A spectrum's valid range depends on the role of the
+        // field that uses it; as emission, every well-formed spectrum is accepted, so that is
+        // the structural check for unreferenced ones (referenced ones were checked in role).
+        for (id, s) in &desc.spectra {
+            if matches!(s, SpectrumDesc::Ref(_)) {
+                return Err(self.err(
+                    format!("spectra.{id}"),
+                    "a named spectrum cannot be a reference",
+                ));
+            }
+            self.spectrum(s, Role::Illuminant, &format!("spectra.{id}"))?;
+        }
+        for (id, b) in &desc.bsdfs {
+            if !self.named_bsdf.contains_key(id) {
+                self.bsdf(b, &format!("bsdfs.{id}"))?;
+            }
+        }
+
+        let camera = self.camera()?;
+        let geometry = Geometry::new(shapes);
+        let (_, radius) = geometry.bounds().bounding_sphere();
+        let powers: Vec<f32> = lights
+            .iter()
+            .map(|l| l.power(&geometry, radius.max(1e-3)))
+            .collect();
+        let light_sampler = LightSampler::new(&powers);
+
+        Ok(Scene {
+            geometry,
+            bsdfs: std::mem::take(&mut self.bsdfs),
+            shape_bsdf,
+            shape_light,
+            lights,
+            light_sampler,
+            env_lights,
+            camera,
+        })
+    }
+}
+
+/// "unknown bsdf id `x`; defined in `bsdfs`: a, b" (or "none").
+fn unknown_id<'a>(
+    kind: &str,
+    id: &str,
+    table: &str,
+    known: impl Iterator<Item = &'a String>,
+) -> String {
+    let known: Vec<&str> = known.map(|s| s.as_str()).collect();
+    let list = if known.is_empty() {
+        "none".to_string()
+    } else {
+        known.join(", ")
+    };
+    format!("unknown {kind} id `{id}`; defined in `{table}`: {list}")
+}

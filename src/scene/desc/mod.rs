@@ -1,0 +1,72 @@
+//! The scene description: what a scene file says, typed, parsed by serde, every object
+//! `deny_unknown_fields`. Names and defaults follow Mitsuba 3's plugin parameters; see
+//! `scenes/README.md` for every field. This is the editable form that the Mitsuba converter
+//! (`tools/mitsuba_reference.py`) reads; [`super::build`] turns it into the render scene.
+//!
+//! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
+//! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`] and [`emitter`].
+
+pub mod bsdf;
+pub mod emitter;
+pub mod integrator;
+pub mod sensor;
+pub mod shape;
+pub mod spectrum;
+pub mod transform;
+
+pub use bsdf::*;
+pub use emitter::*;
+pub use integrator::*;
+pub use sensor::*;
+pub use shape::*;
+pub use spectrum::*;
+pub use transform::*;
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub type V3 = [f32; 3];
+
+/// A whole scene file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    #[serde(default)]
+    pub integrator: IntegratorDesc,
+    pub sensor: SensorDesc,
+    /// Named spectra, referenced by id from any spectrum field.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub spectra: BTreeMap<String, SpectrumDesc>,
+    /// Named BSDFs, referenced by id from `shapes[i].bsdf`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub bsdfs: BTreeMap<String, BsdfDesc>,
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    /// Emitters that are not attached to a shape (point, directional, constant).
+    #[serde(default)]
+    pub emitters: Vec<EmitterDesc>,
+}
+
+// Defaults shared by several parts (serde's `default = "..."` needs a function).
+
+fn one() -> f32 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+fn unit() -> SpectrumDesc {
+    SpectrumDesc::Value(1.0)
+}
+
+/// "a number", "an object", ... for "expected X, got Y" messages.
+fn json_kind(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "an array",
+        serde_json::Value::Object(_) => "an object",
+    }
+}
