@@ -1,16 +1,16 @@
 //! Shapes: spheres, rectangles, cubes, disks and mesh files.
 
 use super::{Builder, Result};
-use crate::scene::desc::ShapeDesc;
+use crate::scene::desc::{ShapeDesc, ShapeKindDesc};
 use crate::shape::{self, Disk, Mesh, Shape, ShapeKind, Sphere};
 
 impl Builder<'_> {
     pub(super) fn shape(&self, d: &ShapeDesc, path: &str) -> Result<Shape> {
-        let c = d.common();
-        let to_world = self.transform(c.to_world, &format!("{path}.to_world"))?;
+        let c = &d.common;
+        let to_world = self.transform(&c.to_world, &format!("{path}.to_world"))?;
         let flip = c.flip_normals;
-        let kind = match d {
-            ShapeDesc::Sphere(s) => {
+        let kind = match &d.kind {
+            ShapeKindDesc::Sphere(s) => {
                 let center = self.vec3(s.center, &format!("{path}.center"))?;
                 let radius = self.positive(s.radius, &format!("{path}.radius"))?;
                 // Effective transform: to_world · translate(center) · scale(radius); only uniform scale.
@@ -34,17 +34,17 @@ impl Builder<'_> {
                     flip_normals: flip,
                 })
             }
-            ShapeDesc::Rectangle(_) => {
+            ShapeKindDesc::Rectangle(_) => {
                 let mut m = Mesh::rectangle(&to_world);
                 m.flip_normals = flip;
                 ShapeKind::Mesh(m)
             }
-            ShapeDesc::Cube(_) => {
+            ShapeKindDesc::Cube(_) => {
                 let mut m = Mesh::cube(&to_world);
                 m.flip_normals = flip;
                 ShapeKind::Mesh(m)
             }
-            ShapeDesc::Disk(_) => {
+            ShapeKindDesc::Disk(_) => {
                 let m = to_world.m;
                 let sx = m.x_axis.truncate().length();
                 let sy = m.y_axis.truncate().length();
@@ -59,7 +59,7 @@ impl Builder<'_> {
                     flip_normals: flip,
                 })
             }
-            ShapeDesc::Obj(f) | ShapeDesc::Ply(f) => {
+            ShapeKindDesc::Obj(f) | ShapeKindDesc::Ply(f) => {
                 let file = self.base_dir.join(&f.filename);
                 let fpath = format!("{path}.filename");
                 if !file.is_file() {
@@ -71,7 +71,7 @@ impl Builder<'_> {
                     flip_normals: flip,
                     flip_tex_coords: f.flip_tex_coords,
                 };
-                let loaded = if matches!(d, ShapeDesc::Obj(_)) {
+                let loaded = if matches!(d.kind, ShapeKindDesc::Obj(_)) {
                     shape::load_obj_with(&file, &opts)
                 } else {
                     shape::load_ply_with(&file, &opts)

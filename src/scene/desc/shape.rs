@@ -1,20 +1,27 @@
 //! `shapes`: geometry with its BSDF and, optionally, an area emitter.
+//!
+//! Every shape reads the fields of [`ShapeCommonDesc`] (`to_world`, `flip_normals`, `bsdf`,
+//! `emitter`) and those of its type ([`ShapeKindDesc`]); both come from one JSON object:
+//!
+//! ```json
+//! { "type": "sphere", "center": [0, 1, 0], "radius": 0.5,
+//!   "to_world": [{ "translate": [1, 0, 0] }], "bsdf": "white" }
+//! ```
 
 use super::{AreaEmitterDesc, BsdfRef, TransformOp, V3, one, yes};
-use crate::tagged_enum;
+use crate::tagged_common;
 use serde::{Deserialize, Serialize};
 
+/// One entry of `shapes`: the common fields and the type's own. Written back as one object
+/// (`type`, the type's fields, then the common ones).
 #[derive(Clone, Debug, Serialize)]
-#[serde(tag = "type", rename_all = "lowercase")]
-pub enum ShapeDesc {
-    Sphere(SphereDesc),
-    Rectangle(BasicShapeDesc),
-    Cube(BasicShapeDesc),
-    Disk(BasicShapeDesc),
-    Obj(MeshFileDesc),
-    Ply(MeshFileDesc),
+pub struct ShapeDesc {
+    #[serde(flatten)]
+    pub kind: ShapeKindDesc,
+    #[serde(flatten)]
+    pub common: ShapeCommonDesc,
 }
-tagged_enum!(ShapeDesc, "shape", {
+tagged_common!(ShapeDesc { common: ShapeCommonDesc, kind: ShapeKindDesc }, "shape", {
     "sphere" => Sphere,
     "rectangle" => Rectangle,
     "cube" => Cube,
@@ -23,29 +30,47 @@ tagged_enum!(ShapeDesc, "shape", {
     "ply" => Ply,
 });
 
+/// The fields every shape has, whatever its type.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeCommonDesc {
+    #[serde(default)]
+    pub to_world: Vec<TransformOp>,
+    #[serde(default)]
+    pub flip_normals: bool,
+    /// Default: diffuse 0.5, or black when the shape is an emitter (Mitsuba).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bsdf: Option<BsdfRef>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emitter: Option<AreaEmitterDesc>,
+}
+
+/// The shape's type and the fields only that type has.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+pub enum ShapeKindDesc {
+    Sphere(SphereDesc),
+    Rectangle(BasicShapeDesc),
+    Cube(BasicShapeDesc),
+    Disk(BasicShapeDesc),
+    Obj(MeshFileDesc),
+    Ply(MeshFileDesc),
+}
+
 impl ShapeDesc {
-    /// The fields every shape shares.
+    /// The common fields, borrowed.
     pub fn common(&self) -> ShapeCommon<'_> {
-        macro_rules! view {
-            ($s:expr) => {
-                ShapeCommon {
-                    to_world: &$s.to_world,
-                    flip_normals: $s.flip_normals,
-                    bsdf: $s.bsdf.as_ref(),
-                    emitter: $s.emitter.as_ref(),
-                }
-            };
-        }
-        match self {
-            ShapeDesc::Sphere(s) => view!(s),
-            ShapeDesc::Rectangle(s) | ShapeDesc::Cube(s) | ShapeDesc::Disk(s) => view!(s),
-            ShapeDesc::Obj(s) | ShapeDesc::Ply(s) => view!(s),
+        let c = &self.common;
+        ShapeCommon {
+            to_world: &c.to_world,
+            flip_normals: c.flip_normals,
+            bsdf: c.bsdf.as_ref(),
+            emitter: c.emitter.as_ref(),
         }
     }
 }
 
-/// Fields shared by every shape (each shape struct repeats them: `flatten` would hide the
-/// JSON path of errors inside them).
+/// A borrowed view of [`ShapeCommonDesc`].
 #[derive(Clone, Copy, Debug)]
 pub struct ShapeCommon<'a> {
     pub to_world: &'a [TransformOp],
@@ -61,30 +86,12 @@ pub struct SphereDesc {
     pub center: V3,
     #[serde(default = "one")]
     pub radius: f32,
-    #[serde(default)]
-    pub to_world: Vec<TransformOp>,
-    #[serde(default)]
-    pub flip_normals: bool,
-    /// Default: diffuse 0.5, or black when the shape is an emitter (Mitsuba).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bsdf: Option<BsdfRef>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<AreaEmitterDesc>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// Rectangle, cube and disk: no fields of their own (their size and placement is `to_world`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BasicShapeDesc {
-    #[serde(default)]
-    pub to_world: Vec<TransformOp>,
-    #[serde(default)]
-    pub flip_normals: bool,
-    /// Default: diffuse 0.5, or black when the shape is an emitter (Mitsuba).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bsdf: Option<BsdfRef>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<AreaEmitterDesc>,
-}
+pub struct BasicShapeDesc {}
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,13 +102,4 @@ pub struct MeshFileDesc {
     pub face_normals: bool,
     #[serde(default = "yes")]
     pub flip_tex_coords: bool,
-    #[serde(default)]
-    pub to_world: Vec<TransformOp>,
-    #[serde(default)]
-    pub flip_normals: bool,
-    /// Default: diffuse 0.5, or black when the shape is an emitter (Mitsuba).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bsdf: Option<BsdfRef>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub emitter: Option<AreaEmitterDesc>,
 }
