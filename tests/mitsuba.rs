@@ -3,7 +3,7 @@
 //! the power to reject a render scaled by 1.01.
 
 mod common;
-use neumann::compare::cases;
+use neumann::validation as cases;
 
 #[test]
 fn every_scene_agrees_with_mitsuba() {

@@ -1,9 +1,9 @@
 //! `neumann validate`: render every scene that has a Mitsuba reference, compare it
-//! ([`neumann::compare::cases`]), print the table and write `validation/report.md` with
+//! ([`neumann::validation`]), print the table and write `validation/report.md` with
 //! `validation/report/<scene>.png` (neumann | Mitsuba | z-map).
 
-use neumann::compare::cases::{self, Outcome, TEST_SEED};
 use neumann::compare::{CompareOptions, write_comparison_png};
+use neumann::validation::{self as cases, Outcome, TEST_SEED};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -19,13 +19,12 @@
 //! A channel passes when `p(χ²) > α`, `p_max > α` and `|mean rel. diff| < tolerance` (defaults
 //! α = 0.001, 0.5 %), and every pixel of both images is finite.
 
-pub mod cases;
-pub mod stats;
 mod zmap;
 
 pub use zmap::{ZMapMode, write_comparison_png};
 
 use crate::film::{Film, FilmError, Image};
+use crate::sampling::stats;
 use std::fmt;
 use std::path::{Path, PathBuf};
 

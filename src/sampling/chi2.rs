@@ -21,7 +21,7 @@
 
 // The χ² survival function Q(dof/2, χ²/2) comes from the image comparison's statistics, so the
 // sampler tests and the Mitsuba comparison share one incomplete-gamma implementation.
-use crate::compare::stats::gamma_q;
+use super::stats::gamma_q;
 use crate::sampling::Rng;
 use glam::Vec3;
 use std::f64::consts::PI;
@@ -527,7 +527,7 @@ pub fn assert_chi2<D: Domain, P: Into<f64>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compare::stats::ln_gamma;
+    use crate::sampling::stats::ln_gamma;
     use crate::sampling::warp;
 
     #[test]

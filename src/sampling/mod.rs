@@ -29,6 +29,7 @@
 //! (e.g. pbrt-v4's fixed `Get1D`/`Get2D` order padded with unused draws) — see the note in
 //! `integrator/path.rs`.
 
+pub mod stats;
 pub mod warp;
 
 #[cfg(test)]

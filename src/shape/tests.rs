@@ -2,13 +2,61 @@
 //! parsing (and every class of malformed input), and the statistics of surface sampling.
 
 use super::*;
-use crate::accel::Aggregate;
 use crate::geometry::{Mat4, Ray, Transform};
 use crate::sampling::chi2::{self, Chi2Config, Discrete};
 use crate::sampling::{Rng, warp};
 use disk::DiskFrame;
 use std::f32::consts::PI;
 use triangle::TriRay;
+
+/// The shapes of a test, intersected by testing every primitive they hand over (the same
+/// intersectors the BVH uses) and shaded by the shape itself — the shape side of the
+/// aggregate's contract, without the aggregate.
+struct Shapes(Vec<Shape>);
+
+impl Shapes {
+    fn new(shapes: Vec<Shape>) -> Self {
+        Shapes(shapes)
+    }
+
+    fn shape(&self, i: u32) -> &Shape {
+        &self.0[i as usize]
+    }
+
+    fn preliminary(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
+        let mut best: Option<PreliminaryIntersection> = None;
+        for (si, s) in self.0.iter().enumerate() {
+            for i in 0..s.primitive_count() {
+                let Some(prim) = s.primitive(i) else { continue };
+                let closest = best.map_or(t_max, |b| b.t);
+                if let Some((t, b1, b2)) = prim.intersect(ray.o, ray.d, closest) {
+                    let tri = match prim {
+                        Primitive::Triangle(v) => v,
+                        _ => [Vec3::ZERO; 3],
+                    };
+                    best = Some(PreliminaryIntersection {
+                        t,
+                        b1,
+                        b2,
+                        shape: si as u32,
+                        prim: i as u32,
+                        tri,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceInteraction> {
+        let hit = self.preliminary(ray, t_max)?;
+        Some(self.shape(hit.shape).compute_surface_interaction(ray, &hit))
+    }
+
+    fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        self.preliminary(ray, t_max).is_some()
+    }
+}
 
 fn approx(a: f32, b: f32, tol: f32) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
@@ -145,7 +193,7 @@ fn disk_hits_and_rejects_non_uniform_scale() {
         Disk::new(Transform::IDENTITY, true).unwrap(),
     ))
     .unwrap();
-    let g = Aggregate::new(vec![s]);
+    let g = Shapes::new(vec![s]);
     let it = g
         .intersect(&Ray::new(Vec3::new(0.0, 0.5, 1.0), -Vec3::Z), f32::INFINITY)
         .unwrap();
@@ -159,7 +207,7 @@ fn disk_hits_and_rejects_non_uniform_scale() {
 fn sphere_interaction_matches_mitsuba_conventions() {
     let s = Shape::sphere(Vec3::ZERO, 2.0, false).unwrap();
     let flipped = Shape::sphere(Vec3::new(10.0, 0.0, 0.0), 2.0, true).unwrap();
-    let g = Aggregate::new(vec![s, flipped]);
+    let g = Shapes::new(vec![s, flipped]);
     let it = g
         .intersect(&Ray::new(Vec3::new(5.0, 0.0, 0.0), -Vec3::X), f32::INFINITY)
         .unwrap();
@@ -305,7 +353,7 @@ fn mesh_interaction_interpolates_normals_and_uvs() {
         Vec3::new(1.0, 0.0, 1.0).normalize(),
     ]);
     m.flip_normals = true;
-    let g = Aggregate::new(vec![Shape::mesh(m).unwrap()]);
+    let g = Shapes::new(vec![Shape::mesh(m).unwrap()]);
     let it = g
         .intersect(&Ray::new(Vec3::new(0.5, 0.2, 1.0), -Vec3::Z), 2.0)
         .unwrap();
@@ -335,7 +383,7 @@ enum Rehit {
 /// is a self-hit.
 fn check_no_self_hit(shape: Shape, targets: &[Vec3], seed: u64, kind: Rehit) {
     let scale = shape.bounds().extent().max_element();
-    let g = Aggregate::new(vec![shape]);
+    let g = Shapes::new(vec![shape]);
     let mut rng = Rng::from_u64(seed);
     let mut hits = 0;
     for i in 0..2000 {
@@ -439,7 +487,7 @@ fn spawned_rays_stay_inside_near_sharp_edges() {
             * Mat4::from_cols_array(&[
                 1., 0., 0., 0., k, 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
             ]);
-        let g = Aggregate::new(vec![Shape::mesh(Mesh::cube(&tf(m))).unwrap()]);
+        let g = Shapes::new(vec![Shape::mesh(Mesh::cube(&tf(m))).unwrap()]);
         let na = Vec3::Y;
         let nb = Vec3::new(1.0, -k, 0.0).normalize();
         let along_b = -Vec3::new(k, 1.0, 0.0).normalize(); // in face B, away from the edge
@@ -643,7 +691,7 @@ const OUTLINES: chi2::Sphere = chi2::Sphere {
 #[test]
 fn chi2_sample_direction() {
     for (name, s, r) in pdf_cases().into_iter().filter(|c| c.0 != "sphere far") {
-        let g = Aggregate::new(vec![s]);
+        let g = Shapes::new(vec![s]);
         let s = g.shape(0);
         let pdf = |w| match g.intersect(&Ray::new(r, w), f32::INFINITY) {
             Some(it) => s.pdf_direction(r, 0.0, it.p, it.ng),
@@ -664,7 +712,7 @@ fn chi2_sample_direction() {
 fn pdf_direction_integrates_to_one_over_the_sphere_of_directions() {
     let mut rng = Rng::from_u64(23);
     for (name, s, r) in pdf_cases() {
-        let g = Aggregate::new(vec![s]);
+        let g = Shapes::new(vec![s]);
         let n = 200_000;
         let mut sum = 0.0f64;
         let mut sum2 = 0.0f64;

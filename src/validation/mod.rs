@@ -7,7 +7,7 @@
 //! (`{"scene": spp}`, default [`DEFAULT_TEST_SPP`]); our variance of the mean comes from the
 //! per-pixel second moment of the box-filtered samples.
 
-use super::{CompareOptions, CompareReport, Estimate, load_estimate};
+use crate::compare::{CompareOptions, CompareReport, Estimate, load_estimate};
 use crate::render::{RenderSettings, Silent, render};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -153,8 +153,8 @@ pub fn run(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String>
     let opts = CompareOptions::default();
     let reference = load_estimate(&case.reference, Some(&case.reference_var), &opts.channels)
         .map_err(|e| e.to_string())?;
-    let report =
-        super::compare(&ours, &reference, &opts).map_err(|e| format!("{}: {e}", case.name))?;
+    let report = crate::compare::compare(&ours, &reference, &opts)
+        .map_err(|e| format!("{}: {e}", case.name))?;
     Ok(Outcome {
         case: case.clone(),
         spp,

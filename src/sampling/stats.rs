@@ -1,4 +1,4 @@
-//! The few special functions the comparison needs, in `f64`: ln Γ, the regularised upper
+//! The few special functions the statistical tests need (the image comparison, the χ² harness), in `f64`: ln Γ, the regularised upper
 //! incomplete gamma function Q(a, x), the χ² survival function and erfc.
 //!
 //! Q follows the classic split (Numerical Recipes §6.2): the power series of P(a, x) for
