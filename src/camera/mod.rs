@@ -10,10 +10,13 @@
 
 use crate::geometry::{Ray, Transform, Vec2, Vec3};
 use crate::sampling::warp;
+use serde::{Deserialize, Serialize};
 
-/// Which image axis `fov` spans.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which image axis `fov` spans (a scene's `sensor.fov_axis`; default `x`, as Mitsuba).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum FovAxis {
+    #[default]
     X,
     Y,
     Diagonal,

@@ -12,61 +12,18 @@
 //! are relative: a pixel is `Σ w·x / Σ w`, so no normalisation is needed. The box
 //! filter is not a kernel at all: like Mitsuba's image block, it ignores the sub-pixel position.
 
-use serde::{Deserialize, Serialize};
-
 /// Largest supported filter radius (px); it bounds the per-sample weight table on the stack.
 pub const MAX_RADIUS: f32 = 15.0;
 
-/// A reconstruction filter.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "FilterDesc", into = "FilterDesc")]
+/// A reconstruction filter. A scene states it as `sensor.film.rfilter`, which the render
+/// settings read into this.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Filter {
     /// Each sample counts with weight 1 in the pixel it was generated in, and nowhere else.
     #[default]
     Box,
     /// Truncated, shifted Gaussian of standard deviation `stddev` px and radius `4·stddev`.
     Gaussian { stddev: f32 },
-}
-
-/// The JSON form: `{"type": "box"}` or `{"type": "gaussian", "stddev": 0.5}`.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FilterDesc {
-    #[serde(rename = "type")]
-    kind: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    stddev: Option<f32>,
-}
-
-impl TryFrom<FilterDesc> for Filter {
-    type Error = String;
-    fn try_from(d: FilterDesc) -> Result<Self, String> {
-        let f = match (d.kind.as_str(), d.stddev) {
-            ("box", None) => Filter::Box,
-            ("box", Some(_)) => return Err("the box filter takes no `stddev`".into()),
-            ("gaussian", s) => Filter::Gaussian {
-                stddev: s.unwrap_or(0.5),
-            },
-            (other, _) => return Err(format!("unknown filter `{other}`; valid: box, gaussian")),
-        };
-        f.validate()?;
-        Ok(f)
-    }
-}
-
-impl From<Filter> for FilterDesc {
-    fn from(f: Filter) -> Self {
-        match f {
-            Filter::Box => FilterDesc {
-                kind: "box".into(),
-                stddev: None,
-            },
-            Filter::Gaussian { stddev } => FilterDesc {
-                kind: "gaussian".into(),
-                stddev: Some(stddev),
-            },
-        }
-    }
 }
 
 impl Filter {
@@ -233,21 +190,18 @@ mod tests {
     }
 
     #[test]
-    fn filter_json_round_trips() {
-        let f: Filter = serde_json::from_str(r#"{"type": "gaussian"}"#).unwrap();
-        assert_eq!(f, Filter::Gaussian { stddev: 0.5 });
-        let f: Filter = serde_json::from_str(r#"{"type": "box"}"#).unwrap();
-        assert_eq!(f, Filter::Box);
-        assert!(serde_json::from_str::<Filter>(r#"{"type": "box", "radius": 1}"#).is_err());
-        assert!(serde_json::from_str::<Filter>(r#"{"type": "box", "stddev": 1}"#).is_err());
-        assert!(serde_json::from_str::<Filter>(r#"{"type": "tent"}"#).is_err());
-        assert!(serde_json::from_str::<Filter>(r#"{"type": "gaussian", "stddev": -1}"#).is_err());
-        let s = serde_json::to_string(&Filter::Gaussian { stddev: 0.75 }).unwrap();
-        assert_eq!(
-            serde_json::from_str::<Filter>(&s).unwrap(),
-            Filter::Gaussian { stddev: 0.75 }
+    fn gaussian_stddev_is_validated() {
+        assert!(Filter::Box.validate().is_ok());
+        assert!(Filter::Gaussian { stddev: 0.5 }.validate().is_ok());
+        assert!(
+            Filter::Gaussian {
+                stddev: MAX_RADIUS / 4.0
+            }
+            .validate()
+            .is_ok()
         );
-        assert!(Filter::Gaussian { stddev: 0.0 }.validate().is_err());
-        assert!(Filter::Gaussian { stddev: 8.0 }.validate().is_err());
+        for stddev in [0.0, -1.0, f32::NAN, 8.0] {
+            assert!(Filter::Gaussian { stddev }.validate().is_err(), "{stddev}");
+        }
     }
 }

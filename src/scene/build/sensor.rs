@@ -1,8 +1,8 @@
 //! The sensor: film size, camera transform, field of view, clipping and lens.
 
 use super::{Builder, Result};
-use crate::camera::{self, Camera};
-use crate::scene::desc::{FovAxis, SensorDesc};
+use crate::camera::{self, Camera, FovAxis};
+use crate::scene::desc::SensorDesc;
 
 impl Builder<'_> {
     pub(super) fn camera(&self) -> Result<Camera> {
@@ -56,13 +56,10 @@ impl Builder<'_> {
                 camera::focal_length_to_diagonal_fov(mm)
             }
         };
-        let axis = match (p.fov, p.fov_axis) {
-            (None, _) => camera::FovAxis::Diagonal,
-            (_, FovAxis::X) => camera::FovAxis::X,
-            (_, FovAxis::Y) => camera::FovAxis::Y,
-            (_, FovAxis::Diagonal) => camera::FovAxis::Diagonal,
-            (_, FovAxis::Smaller) => camera::FovAxis::Smaller,
-            (_, FovAxis::Larger) => camera::FovAxis::Larger,
+        // A focal length gives a diagonal field of view; `fov_axis` is read only with `fov`.
+        let axis = match p.fov {
+            Some(_) => p.fov_axis,
+            None => FovAxis::Diagonal,
         };
         let fov_x = camera::horizontal_fov(fov_deg, axis, film.width, film.height);
         let near = self.positive(p.near_clip, "sensor.near_clip")?;

@@ -1,6 +1,7 @@
 //! `sensor`: the camera, with its `film` (size, reconstruction filter) and `sampler`.
 
 use super::TransformOp;
+pub use crate::camera::FovAxis;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -23,17 +24,6 @@ impl SensorDesc {
             SensorDesc::Perspective(p) | SensorDesc::Thinlens(p) => p,
         }
     }
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FovAxis {
-    #[default]
-    X,
-    Y,
-    Diagonal,
-    Smaller,
-    Larger,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
