@@ -90,6 +90,15 @@ enum Command {
         #[arg(long)]
         spp: Option<u32>,
     },
+    /// Print a scene's canonical description (JSON): every default filled in, presets, references
+    /// and transforms resolved, checked as a render checks it.
+    Scene {
+        /// Scene file (JSON).
+        scene: PathBuf,
+        /// The canonical description (the only output for now).
+        #[arg(long, required = true)]
+        canonical: bool,
+    },
     /// Print the built-in named spectra (conductor presets) for the Mitsuba converter.
     Spectra {
         /// As JSON: {name: {eta: [[λ, v], ...], k: [[λ, v], ...]}}.
@@ -129,6 +138,7 @@ fn main() -> ExitCode {
                     })
                 }
             }),
+        Some(Command::Scene { scene, .. }) => print_canonical(&scene),
         Some(Command::Spectra { json }) => print_spectra(json),
         Some(Command::Validate { repo, scene, spp }) => run_validate(&repo, &scene, spp),
     };
@@ -296,6 +306,13 @@ fn check_output_dir(p: &Path) -> Result<(), Failure> {
         return Err(Failure::user(format!("{}: is a directory", p.display())));
     }
     Ok(())
+}
+
+fn print_canonical(scene: &Path) -> Result<(), Failure> {
+    use std::io::Write;
+    let desc = neumann::render::canonical_file(scene).map_err(Failure::user)?;
+    let json = serde_json::to_string_pretty(&desc).expect("a description serialises");
+    writeln!(std::io::stdout(), "{json}").map_err(|e| Failure::user(format!("stdout: {e}")))
 }
 
 fn print_spectra(json: bool) -> Result<(), Failure> {

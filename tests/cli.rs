@@ -199,3 +199,52 @@ fn compare_finds_both_variance_files() {
         String::from_utf8_lossy(&out.stdout)
     );
 }
+
+#[test]
+fn scene_canonical_prints_the_full_description() {
+    let dir = scratch("canonical");
+    std::fs::write(dir.join("s.json"), SCENE).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_neumann"))
+        .args(["scene", "--canonical", "s.json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The scene's values, the defaults it left out, and the sensor's look_at as a matrix.
+    assert_eq!(c["sensor"]["sampler"]["seed"], 9);
+    assert_eq!(c["sensor"]["fov_axis"], "x");
+    assert_eq!(c["sensor"]["film"]["rfilter"]["type"], "box");
+    assert_eq!(c["integrator"]["max_depth"], -1);
+    let m = &c["sensor"]["to_world"][0]["matrix"];
+    assert_eq!(m[2][3], 5.0, "{m}");
+    assert_eq!(m[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
+    assert_eq!(c["shapes"][0]["flip_normals"], false);
+    // It is a scene file itself.
+    std::fs::write(dir.join("c.json"), &out.stdout).unwrap();
+    run(&dir, &["render", "c.json", "-q"]);
+
+    // Refused as a render refuses it: one line, exit 2 (here the render settings' own check).
+    let bad = SCENE.replace(
+        "\"height\": 12 }",
+        "\"height\": 12, \"rfilter\": { \"type\": \"gaussian\", \"stddev\": -1 } }",
+    );
+    std::fs::write(dir.join("bad.json"), bad).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_neumann"))
+        .args(["scene", "--canonical", "bad.json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("bad.json: sensor.film.rfilter.stddev: must be > 0"),
+        "{err}"
+    );
+}

@@ -1,5 +1,5 @@
 //! Every scene in scenes/ loads and renders without NaN or Inf; images do not depend on the
-//! thread count.
+//! thread count; a scene's canonical description renders as the scene does.
 
 mod common;
 use common::*;
@@ -65,4 +65,25 @@ fn embedded_default_scene_is_the_scenes_default() {
     assert!(text.contains("\"sensor\""));
     let sc = load(&repo().join("scenes/default.json"));
     assert!(sc.scene.camera.width >= 320);
+}
+
+#[test]
+fn canonical_descriptions_render_identically() {
+    // The canonical form states every default, preset and transform explicitly: read back as a
+    // scene, it is the same scene, down to the last bit of a render.
+    for path in scene_files() {
+        let canonical = neumann::render::canonical_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let json = serde_json::to_string(&canonical).unwrap();
+        let mut original = load(&path);
+        let mut again = load_json(&json);
+        for job in [&mut original, &mut again] {
+            job.settings.integrator.max_depth = job.settings.integrator.max_depth.min(16);
+        }
+        let (a, b) = (render_spp(&original, 1, 5), render_spp(&again, 1, 5));
+        assert!(
+            a.film.rgb() == b.film.rgb(),
+            "{}: the canonical description renders differently",
+            path.display()
+        );
+    }
 }

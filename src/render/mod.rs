@@ -117,6 +117,16 @@ pub fn load_file(path: &Path) -> Result<(Scene, RenderSettings), SceneError> {
     Ok((scene, RenderSettings::from_desc(&desc, path)?))
 }
 
+/// The canonical description of a scene file ([`crate::scene::canonical`]: every default filled
+/// in, presets and transforms resolved), after the checks [`load_file`] makes, in its order.
+pub fn canonical_file(path: &Path) -> Result<crate::scene::desc::SceneDesc, SceneError> {
+    let desc = crate::scene::read_file(path)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let canonical = crate::scene::canonical(&desc, path, base)?;
+    RenderSettings::from_desc(&desc, path)?;
+    Ok(canonical)
+}
+
 /// Parse a scene from JSON text (relative mesh paths resolve against `base_dir`): the world and
 /// the settings it states.
 pub fn load_str(

@@ -1,5 +1,5 @@
 //! Scenes: the JSON description ([`desc`]) and the immutable world built from it: geometry,
-//! materials, lights and camera. What to compute in it (integrator, sampler, filter, spp) is
+//! materials, lights and camera; [`canonical`] writes the description out as the builder reads it. What to compute in it (integrator, sampler, filter, spp) is
 //! [`crate::render::RenderSettings`], read from the same description.
 //!
 //! ```
@@ -19,7 +19,7 @@ pub mod desc;
 mod error;
 pub mod tagged;
 
-pub use build::build;
+pub use build::{build, canonical};
 pub use error::SceneError;
 
 use crate::accel::Geometry;
@@ -67,11 +67,16 @@ pub fn load_str(json: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
     build(&desc, file, base_dir)
 }
 
-/// Read, parse and build a scene file.
-pub fn load_file(path: &Path) -> Result<(SceneDesc, Scene), SceneError> {
+/// Read and parse a scene file.
+pub fn read_file(path: &Path) -> Result<SceneDesc, SceneError> {
     let json = std::fs::read_to_string(path)
         .map_err(|e| SceneError::new(path, "", format!("cannot read scene file: {e}")))?;
-    let desc = parse_str(&json, path)?;
+    parse_str(&json, path)
+}
+
+/// Read, parse and build a scene file.
+pub fn load_file(path: &Path) -> Result<(SceneDesc, Scene), SceneError> {
+    let desc = read_file(path)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let scene = build(&desc, path, base)?;
     Ok((desc, scene))

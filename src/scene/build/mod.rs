@@ -4,12 +4,16 @@
 //!
 //! One `impl Builder` block per part of the description: [`spectrum`], [`transform`], [`bsdf`],
 //! [`shape`] and [`sensor`]; this file holds the value checks they share and [`build`] itself.
+//! [`canonical`] writes out the description as the builder reads it.
 
 mod bsdf;
+mod canonical;
 mod sensor;
 mod shape;
 mod spectrum;
 mod transform;
+
+pub use canonical::canonical;
 
 use super::desc::*;
 use super::{Scene, SceneError};
@@ -47,18 +51,23 @@ struct Builder<'a> {
 
 /// Build the render scene from a parsed description.
 pub fn build(desc: &SceneDesc, file: &Path, base_dir: &Path) -> Result<Scene> {
-    let mut b = Builder {
-        desc,
-        file,
-        base_dir,
-        bsdfs: Vec::new(),
-        named_bsdf: HashMap::new(),
-    };
-    b.build()
+    Builder::new(desc, file, base_dir).build()
 }
 
 fn fmt_num(v: f32) -> String {
     format!("{v}")
+}
+
+impl<'a> Builder<'a> {
+    fn new(desc: &'a SceneDesc, file: &'a Path, base_dir: &'a Path) -> Self {
+        Builder {
+            desc,
+            file,
+            base_dir,
+            bsdfs: Vec::new(),
+            named_bsdf: HashMap::new(),
+        }
+    }
 }
 
 impl Builder<'_> {
@@ -252,3 +261,6 @@ fn unknown_id<'a>(
     };
     format!("unknown {kind} id `{id}`; defined in `{table}`: {list}")
 }
+
+#[cfg(test)]
+mod tests;

@@ -25,42 +25,7 @@ impl Builder<'_> {
                 format!("must not contain scale (axis {i} has length {len})")
             })?;
         }
-        let fov_deg = match (p.fov, &p.focal_length) {
-            (Some(_), Some(_)) => {
-                return Err(self.err(
-                    "sensor.fov",
-                    "give either `fov` or `focal_length`, not both",
-                ));
-            }
-            (Some(f), None) => {
-                self.check(f.is_finite() && f > 0.0 && f < 180.0, "sensor.fov", || {
-                    format!("must be in (0, 180) degrees, got {f}")
-                })?;
-                f
-            }
-            (None, fl) => {
-                let s = fl.as_deref().unwrap_or("50mm");
-                let mm = s
-                    .strip_suffix("mm")
-                    .unwrap_or(s)
-                    .trim()
-                    .parse::<f32>()
-                    .ok()
-                    .filter(|v| *v > 0.0);
-                let mm = mm.ok_or_else(|| {
-                    self.err(
-                        "sensor.focal_length",
-                        format!("expected a length like \"50mm\", got \"{s}\""),
-                    )
-                })?;
-                camera::focal_length_to_diagonal_fov(mm)
-            }
-        };
-        // A focal length gives a diagonal field of view; `fov_axis` is read only with `fov`.
-        let axis = match p.fov {
-            Some(_) => p.fov_axis,
-            None => FovAxis::Diagonal,
-        };
+        let (fov_deg, axis) = self.fov()?;
         let fov_x = camera::horizontal_fov(fov_deg, axis, film.width, film.height);
         let near = self.positive(p.near_clip, "sensor.near_clip")?;
         let far = self.positive(p.far_clip, "sensor.far_clip")?;
@@ -100,5 +65,48 @@ impl Builder<'_> {
             aperture,
             focus,
         ))
+    }
+
+    /// The field of view in degrees and the axis it spans: `fov` along `fov_axis`, or the
+    /// diagonal one of `focal_length` (default 50 mm) on 36×24 mm film.
+    pub(super) fn fov(&self) -> Result<(f32, FovAxis)> {
+        let p = self.desc.sensor.params();
+        let deg = match (p.fov, &p.focal_length) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    "sensor.fov",
+                    "give either `fov` or `focal_length`, not both",
+                ));
+            }
+            (Some(f), None) => {
+                self.check(f.is_finite() && f > 0.0 && f < 180.0, "sensor.fov", || {
+                    format!("must be in (0, 180) degrees, got {f}")
+                })?;
+                f
+            }
+            (None, fl) => {
+                let s = fl.as_deref().unwrap_or("50mm");
+                let mm = s
+                    .strip_suffix("mm")
+                    .unwrap_or(s)
+                    .trim()
+                    .parse::<f32>()
+                    .ok()
+                    .filter(|v| *v > 0.0);
+                let mm = mm.ok_or_else(|| {
+                    self.err(
+                        "sensor.focal_length",
+                        format!("expected a length like \"50mm\", got \"{s}\""),
+                    )
+                })?;
+                camera::focal_length_to_diagonal_fov(mm)
+            }
+        };
+        // A focal length gives a diagonal field of view; `fov_axis` is read only with `fov`.
+        let axis = match p.fov {
+            Some(_) => p.fov_axis,
+            None => FovAxis::Diagonal,
+        };
+        Ok((deg, axis))
     }
 }

@@ -1,7 +1,8 @@
 //! The scene description: what a scene file says, typed, parsed by serde, every object
 //! `deny_unknown_fields`. Names and defaults follow Mitsuba 3's plugin parameters; see
-//! `scenes/README.md` for every field. This is the editable form that the Mitsuba converter
-//! (`tools/mitsuba_reference.py`) reads; [`super::build`] turns it into the render scene.
+//! `scenes/README.md` for every field. This is the editable form; [`super::build`] turns it into
+//! the render scene and [`super::canonical`] into its canonical form (every default and preset
+//! written out), which the Mitsuba converter (`tools/mitsuba_reference.py`) reads.
 //!
 //! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
 //! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`] and [`emitter`].

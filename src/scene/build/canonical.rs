@@ -1,0 +1,272 @@
+//! The canonical description: what a render reads from a scene file, written out in full.
+//!
+//! `neumann scene --canonical SCENE` prints it, and the Mitsuba converter maps it instead of
+//! re-reading the scene file, so defaults, presets and validation live only here. It is itself a
+//! valid scene description that renders bit-identically to the original, with:
+//!
+//! * every field present with its value (defaults filled in), the shape's default BSDF too
+//!   (diffuse 0.5, black for an emitter);
+//! * `to_world` as one row-major `{"matrix": [[..], [..], [..], [..]]}`: the chain's product;
+//! * the sensor's field of view as `fov` with its `fov_axis` (a `focal_length` resolved);
+//!   a thin lens' `focus_distance` filled in;
+//! * roughness as `alpha_u` and `alpha_v`;
+//! * presets resolved: named IORs to numbers, Sellmeier glasses to `B` and `C`, conductor
+//!   `material`s to tabulated η and k (and the perfect mirror to η = 0, k = 1);
+//! * references into `spectra` replaced by the spectrum (its meaning depends on the role of the
+//!   field using it, so it is written at each use; `spectra` is left empty); BSDFs stay shared
+//!   by id in `bsdfs`, as in the scene file;
+//! * mesh `filename`s as absolute paths.
+//!
+//! Numbers are the `f32` values the renderer uses.
+
+use super::{Builder, Result, build};
+use crate::bsdf::{self, Bsdf, Ior};
+use crate::geometry::Transform;
+use crate::scene::Scene;
+use crate::scene::desc::*;
+use crate::spectrum::Spectrum;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The canonical form of a parsed description (see the module doc). It validates exactly what
+/// [`build`] does, by building the scene; the render settings' own fields (`integrator`,
+/// `sensor.sampler`, `sensor.film.rfilter`) are copied with their defaults and checked by
+/// `render::RenderSettings::from_desc` (`render::canonical_file` does both, as a render does).
+pub fn canonical(desc: &SceneDesc, file: &Path, base_dir: &Path) -> Result<SceneDesc> {
+    let scene = build(desc, file, base_dir)?;
+    Builder::new(desc, file, base_dir).canonical(&scene)
+}
+
+impl Builder<'_> {
+    fn canonical(&self, scene: &Scene) -> Result<SceneDesc> {
+        let desc = self.desc;
+        let mut bsdfs = BTreeMap::new();
+        for (id, d) in &desc.bsdfs {
+            bsdfs.insert(id.clone(), self.canonical_bsdf(d, &format!("bsdfs.{id}"))?);
+        }
+        let mut shapes = Vec::with_capacity(desc.shapes.len());
+        for (i, d) in desc.shapes.iter().enumerate() {
+            shapes.push(self.canonical_shape(d, scene, i, &format!("shapes[{i}]"))?);
+        }
+        let emitters = desc
+            .emitters
+            .iter()
+            .map(|e| match e {
+                EmitterDesc::Point(p) => EmitterDesc::Point(PointDesc {
+                    position: p.position,
+                    intensity: self.resolved(&p.intensity),
+                }),
+                EmitterDesc::Directional(d) => EmitterDesc::Directional(DirectionalDesc {
+                    direction: d.direction,
+                    irradiance: self.resolved(&d.irradiance),
+                }),
+                EmitterDesc::Constant(c) => EmitterDesc::Constant(ConstantDesc {
+                    radiance: self.resolved(&c.radiance),
+                }),
+            })
+            .collect();
+        Ok(SceneDesc {
+            integrator: desc.integrator.clone(),
+            sensor: self.canonical_sensor(scene)?,
+            spectra: Default::default(),
+            bsdfs,
+            shapes,
+            emitters,
+        })
+    }
+
+    fn canonical_sensor(&self, scene: &Scene) -> Result<SensorDesc> {
+        let p = self.desc.sensor.params();
+        let cam = &scene.camera;
+        let (fov, fov_axis) = self.fov()?;
+        let thin = matches!(self.desc.sensor, SensorDesc::Thinlens(_));
+        let params = PerspectiveDesc {
+            fov: Some(fov),
+            fov_axis,
+            focal_length: None,
+            to_world: matrix(&cam.to_world),
+            near_clip: cam.near_clip,
+            far_clip: cam.far_clip,
+            aperture_radius: thin.then_some(cam.aperture_radius),
+            focus_distance: thin.then_some(cam.focus_distance),
+            film: p.film.clone(),
+            sampler: p.sampler.clone(),
+        };
+        Ok(if thin {
+            SensorDesc::Thinlens(params)
+        } else {
+            SensorDesc::Perspective(params)
+        })
+    }
+
+    fn canonical_shape(
+        &self,
+        d: &ShapeDesc,
+        scene: &Scene,
+        i: usize,
+        path: &str,
+    ) -> Result<ShapeDesc> {
+        let c = &d.common;
+        let to_world = self.transform(&c.to_world, &format!("{path}.to_world"))?;
+        let bsdf = match &c.bsdf {
+            Some(BsdfRef::Id(id)) => BsdfRef::Id(id.clone()),
+            Some(BsdfRef::Inline(b)) => {
+                BsdfRef::Inline(Box::new(self.canonical_bsdf(b, &format!("{path}.bsdf"))?))
+            }
+            // The default the builder chose (diffuse 0.5, or black for an emitter).
+            None => match &scene.bsdfs[scene.shape_bsdf[i] as usize] {
+                Bsdf::Diffuse(bsdf::Diffuse {
+                    reflectance: Spectrum::Constant(v),
+                }) => BsdfRef::Inline(Box::new(BsdfDesc::Diffuse(DiffuseDesc {
+                    reflectance: SpectrumDesc::Value(*v),
+                }))),
+                other => {
+                    unreachable!("a shape's default BSDF is a constant diffuse, not {other:?}")
+                }
+            },
+        };
+        let common = ShapeCommonDesc {
+            to_world: matrix(&to_world),
+            flip_normals: c.flip_normals,
+            bsdf: Some(bsdf),
+            emitter: c.emitter.as_ref().map(|e| AreaEmitterDesc {
+                kind: e.kind,
+                radiance: self.resolved(&e.radiance),
+            }),
+        };
+        let mesh = |f: &MeshFileDesc| -> Result<MeshFileDesc> {
+            let file = self.base_dir.join(&f.filename);
+            let abs = std::fs::canonicalize(&file).map_err(|e| {
+                self.err(
+                    format!("{path}.filename"),
+                    format!("cannot resolve {}: {e}", file.display()),
+                )
+            })?;
+            Ok(MeshFileDesc {
+                filename: abs.to_string_lossy().into_owned(),
+                face_normals: f.face_normals,
+                flip_tex_coords: f.flip_tex_coords,
+            })
+        };
+        let kind = match &d.kind {
+            ShapeKindDesc::Sphere(s) => ShapeKindDesc::Sphere(s.clone()),
+            ShapeKindDesc::Rectangle(s) => ShapeKindDesc::Rectangle(s.clone()),
+            ShapeKindDesc::Cube(s) => ShapeKindDesc::Cube(s.clone()),
+            ShapeKindDesc::Disk(s) => ShapeKindDesc::Disk(s.clone()),
+            ShapeKindDesc::Obj(f) => ShapeKindDesc::Obj(mesh(f)?),
+            ShapeKindDesc::Ply(f) => ShapeKindDesc::Ply(mesh(f)?),
+        };
+        Ok(ShapeDesc { common, kind })
+    }
+
+    fn canonical_bsdf(&self, d: &BsdfDesc, path: &str) -> Result<BsdfDesc> {
+        Ok(match d {
+            BsdfDesc::Diffuse(b) => BsdfDesc::Diffuse(DiffuseDesc {
+                reflectance: self.resolved(&b.reflectance),
+            }),
+            BsdfDesc::Conductor(b) => {
+                let (eta, k) = self.canonical_eta_k(&b.material, &b.eta, &b.k, path)?;
+                BsdfDesc::Conductor(ConductorDesc {
+                    material: None,
+                    eta: Some(eta),
+                    k: Some(k),
+                    specular_reflectance: self.resolved(&b.specular_reflectance),
+                })
+            }
+            BsdfDesc::Roughconductor(b) => {
+                let (alpha_u, alpha_v) = self.alphas(b.alpha, b.alpha_u, b.alpha_v, path)?;
+                let (eta, k) = self.canonical_eta_k(&b.material, &b.eta, &b.k, path)?;
+                BsdfDesc::Roughconductor(RoughConductorDesc {
+                    distribution: b.distribution,
+                    alpha: None,
+                    alpha_u: Some(alpha_u),
+                    alpha_v: Some(alpha_v),
+                    sample_visible: b.sample_visible,
+                    material: None,
+                    eta: Some(eta),
+                    k: Some(k),
+                    specular_reflectance: self.resolved(&b.specular_reflectance),
+                })
+            }
+            BsdfDesc::Dielectric(b) => BsdfDesc::Dielectric(DielectricDesc {
+                int_ior: self.canonical_ior(&b.int_ior, &format!("{path}.int_ior"))?,
+                ext_ior: self.canonical_ior(&b.ext_ior, &format!("{path}.ext_ior"))?,
+                specular_reflectance: self.resolved(&b.specular_reflectance),
+                specular_transmittance: self.resolved(&b.specular_transmittance),
+            }),
+            BsdfDesc::Roughdielectric(b) => {
+                let (alpha_u, alpha_v) = self.alphas(b.alpha, b.alpha_u, b.alpha_v, path)?;
+                BsdfDesc::Roughdielectric(RoughDielectricDesc {
+                    distribution: b.distribution,
+                    alpha: None,
+                    alpha_u: Some(alpha_u),
+                    alpha_v: Some(alpha_v),
+                    sample_visible: b.sample_visible,
+                    int_ior: self.canonical_ior(&b.int_ior, &format!("{path}.int_ior"))?,
+                    ext_ior: self.canonical_ior(&b.ext_ior, &format!("{path}.ext_ior"))?,
+                    specular_reflectance: self.resolved(&b.specular_reflectance),
+                    specular_transmittance: self.resolved(&b.specular_transmittance),
+                })
+            }
+        })
+    }
+
+    /// η and k as the builder reads them: a given spectrum as written (references resolved),
+    /// a preset (or the default mirror) as its table or constant.
+    fn canonical_eta_k(
+        &self,
+        material: &Option<String>,
+        eta: &Option<SpectrumDesc>,
+        k: &Option<SpectrumDesc>,
+        path: &str,
+    ) -> Result<(SpectrumDesc, SpectrumDesc)> {
+        let (eta_s, k_s) = self.conductor_ior(material, eta, k, path)?;
+        let pick = |given: &Option<SpectrumDesc>, s: &Spectrum| match given {
+            Some(d) => self.resolved(d),
+            None => unbounded_desc(s),
+        };
+        Ok((pick(eta, &eta_s), pick(k, &k_s)))
+    }
+
+    fn canonical_ior(&self, d: &IorDesc, path: &str) -> Result<IorDesc> {
+        Ok(match self.ior(d, path)? {
+            Ior::Constant(n) => IorDesc::Value(n),
+            Ior::Sellmeier { b, c } => IorDesc::Sellmeier(SellmeierDesc {
+                kind: SellmeierTag::Sellmeier,
+                b: Some(b),
+                c: Some(c),
+                material: None,
+            }),
+        })
+    }
+
+    /// A spectrum with a reference into `spectra` replaced by what it names.
+    fn resolved(&self, d: &SpectrumDesc) -> SpectrumDesc {
+        match d {
+            SpectrumDesc::Ref(id) => self.desc.spectra[id].clone(),
+            other => other.clone(),
+        }
+    }
+}
+
+/// `to_world` as one row-major matrix.
+fn matrix(t: &Transform) -> Vec<TransformOp> {
+    vec![TransformOp::Matrix(MatrixDesc::Rows(
+        t.m.transpose().to_cols_array_2d(),
+    ))]
+}
+
+/// A conductor preset's η or k (a constant or a table) as a description.
+fn unbounded_desc(s: &Spectrum) -> SpectrumDesc {
+    match s {
+        Spectrum::Constant(v) => SpectrumDesc::Value(*v),
+        Spectrum::Piecewise(p) => SpectrumDesc::Tabulated(
+            p.lambda()
+                .iter()
+                .zip(p.values())
+                .map(|(l, v)| [*l, *v])
+                .collect(),
+        ),
+        other => unreachable!("a conductor preset is constant or tabulated, not {other:?}"),
+    }
+}
