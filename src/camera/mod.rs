@@ -10,6 +10,7 @@
 
 use crate::geometry::{Ray, Transform, UVec2, Vec2, Vec3};
 use crate::sampling::{Sampler, warp};
+use serde::{Deserialize, Serialize};
 
 /// Everything a camera ray is generated from: one point of the pixel × lens × time × wavelength
 /// domain of Kajiya's `L(x, ω, λ, t)`.
@@ -25,9 +26,11 @@ pub struct CameraSample {
     pub u_wavelength: f32,
 }
 
-/// Which image axis `fov` spans.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which image axis `fov` spans (a scene's `sensor.fov_axis`; default `x`, as Mitsuba).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum FovAxis {
+    #[default]
     X,
     Y,
     Diagonal,
