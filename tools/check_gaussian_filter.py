@@ -30,7 +30,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from neumann_mitsuba.cli import REPO, setup_mitsuba  # noqa: E402
 from neumann_mitsuba.convert import Converter  # noqa: E402
-from neumann_mitsuba.spectra import Presets  # noqa: E402
 
 
 def blocks(img: np.ndarray, bs: int) -> np.ndarray:
@@ -69,7 +68,7 @@ def main() -> int:
         scene = Path(a.scene).resolve().parent / f".gaussian_check_{Path(a.scene).name}"
         scene.write_text(json.dumps(d))
         try:
-            conv = Converter(mi, Presets(None, None, REPO)).convert_file(scene)
+            conv = Converter(mi, a.neumann, REPO).convert_file(scene)
             ms = mi.load_dict(conv.dict())
             m = np.array([blocks(np.array(mi.render(ms, spp=a.mitsuba_spp, seed=5000 + k),
                                           dtype=np.float64), a.block) for k in range(a.passes)])

@@ -6,8 +6,9 @@
     tools/.venv/bin/python tools/mitsuba_reference.py --all --quick    # CI: converter check
     tools/.venv/bin/python tools/mitsuba_reference.py --help
 
-Reads a scene in neumann's JSON format (src/scene/desc.rs), converts it into a Mitsuba scene
-dict (every field maps, or the tool stops naming the field), renders P independent passes and
+Reads a scene as neumann reads it (`neumann scene --canonical`: defaults, presets and transforms
+resolved, the scene checked), converts it into a Mitsuba scene dict (every field maps, or the
+tool stops naming the field), renders P independent passes and
 writes validation/references/<scene>.exr (mean, linear sRGB), <scene>.var.exr (variance of the
 mean) and <scene>.json (spp, passes, variant, versions, timings). Methods: validation/README.md.
 """

@@ -13,9 +13,8 @@ import time
 from pathlib import Path
 
 from . import MITSUBA_VERSION, TOOL_VERSION
-from .reader import ConvertError
+from .canonical import REPO, ConvertError
 
-REPO = Path(__file__).resolve().parents[2]
 SPECTRAL_VARIANTS = ["scalar_spectral", "llvm_ad_spectral"]
 # Where Debian's libllvm19 puts LLVM (tools/setup_llvm.sh installs it).
 DEFAULT_LIBLLVM = "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1"
@@ -76,10 +75,9 @@ def parse_args(argv):
                     help="render as a band sum even without dispersion (to validate the method)")
     ap.add_argument("--seed", type=int, default=0, help="first seed (passes use consecutive streams)")
     ap.add_argument("--neumann", default=None,
-                    help="neumann binary for `neumann spectra --json` (default: $NEUMANN_BIN, "
-                         "target/release/neumann, target/debug/neumann, PATH)")
-    ap.add_argument("--neumann-spectra", default=None,
-                    help="a saved `neumann spectra --json` output to use instead of the binary")
+                    help="neumann binary that reads the scene (`neumann scene --canonical`; "
+                         "default: $NEUMANN_BIN, the newer of target/release/neumann and "
+                         "target/debug/neumann, PATH)")
     ap.add_argument("--selftest", action="store_true", help="run the converter's self-test and exit")
     ap.add_argument("--version", action="version",
                     version=f"mitsuba_reference {TOOL_VERSION} (Mitsuba {MITSUBA_VERSION})")
@@ -134,7 +132,6 @@ def main(argv=None) -> int:
 
     from .convert import Converter
     from .render import plan, render_reference
-    from .spectra import Presets
 
     files = [Path(f) for f in a.scenes]
     if a.all:
@@ -143,8 +140,7 @@ def main(argv=None) -> int:
         print("error: no scenes found", file=sys.stderr)
         return 1
 
-    presets = Presets(a.neumann_spectra, a.neumann, REPO)
-    conv = Converter(mi, presets)
+    conv = Converter(mi, a.neumann, REPO)
     tmp = None
     out = a.out
     if out is None:

@@ -1,14 +1,15 @@
 """Self-test of the converter: every branch of the mapping on small inline scenes.
 
-Run with `tools/mitsuba_reference.py --selftest` (a few seconds). Each case either converts and
-loads in Mitsuba (and, where it matters, evaluates to the expected values), or must fail with a
-ConvertError at the expected JSON path.
+Run with `tools/mitsuba_reference.py --selftest` (a few seconds; it needs a neumann build, found
+as the tool finds it). Each case either converts and loads in Mitsuba (and, where it matters,
+evaluates to the expected values), or must fail with a ConvertError at the expected JSON path:
+neumann's own refusal of the scene (`neumann scene --canonical`), or the converter's of what
+Mitsuba cannot render.
 """
 
 from __future__ import annotations
 
 import copy
-import json
 import tempfile
 import traceback
 from pathlib import Path
@@ -17,7 +18,7 @@ import numpy as np
 
 from . import spectra as sp
 from .convert import Converter, Ctx
-from .reader import ConvertError
+from .canonical import ConvertError
 from .render import plan
 
 
@@ -50,29 +51,17 @@ class Runner:
     def __init__(self, mi):
         self.mi = mi
         self.tmp = Path(tempfile.mkdtemp(prefix="nm_selftest_"))
-        self.dump = self.tmp / "spectra.json"
-        self.dump.write_text(json.dumps({
-            "conductors": {"Au": {"eta": [[300, 1.8], [600, 0.3], [900, 0.2]],
-                                  "k": [[300, 1.9], [600, 3.0], [900, 5.9]]},
-                           "Short": {"eta": [[400, 1.0], [700, 1.0]], "k": [[400, 2.0], [700, 2.0]]}},
-            "sellmeier": {"sf11": {"B": [1.73848403, 0.311168974, 1.17490871],
-                                   "C": [0.0136068604, 0.0615960463, 121.922711]}},
-        }))
+        self.conv = Converter(mi)
         self.fails = []
         self.count = 0
 
-    def converter(self, with_presets=True):
-        return Converter(self.mi, sp.Presets(str(self.dump) if with_presets else None,
-                                             "/nonexistent/neumann" if not with_presets else None,
-                                             self.tmp))
+    def convert(self, scene):
+        return self.conv.convert(scene, self.tmp / "scene.json")
 
-    def convert(self, scene, with_presets=True):
-        return self.converter(with_presets).convert(scene, self.tmp / "scene.json")
-
-    def ok(self, name, scene, check=None, with_presets=True):
+    def ok(self, name, scene, check=None):
         self.count += 1
         try:
-            c = self.convert(scene, with_presets)
+            c = self.convert(scene)
             jobs = plan(c, 3, "srf", False)
             for job in jobs:
                 self.mi.load_dict(c.dict(job.ctx))
@@ -81,10 +70,10 @@ class Runner:
         except Exception as e:
             self.fails.append(f"{name}: unexpected {type(e).__name__}: {e}\n{traceback.format_exc(limit=3)}")
 
-    def err(self, name, scene, path, contains="", with_presets=True):
+    def err(self, name, scene, path, contains=""):
         self.count += 1
         try:
-            c = self.convert(scene, with_presets)
+            c = self.convert(scene)
             for job in plan(c, 3, "srf", False):
                 c.dict(job.ctx)
         except ConvertError as e:
@@ -132,12 +121,19 @@ class Runner:
 
         # --- structure and unknown fields -------------------------------------------------------
         self.ok("minimal", b)
+        self.count += 1
+        try:
+            Converter(mi, "/nonexistent/neumann").convert(b, self.tmp / "scene.json")
+            self.fails.append("no neumann: converted")
+        except ConvertError as e:
+            if e.path or "cannot read the scene" not in e.msg:
+                self.fails.append(f"no neumann: {e}")
         self.err("unknown top-level", with_(b, "foo", 1), "foo", "unknown field")
         self.err("missing sensor", {"shapes": []}, "", "missing field `sensor`")
         self.err("unknown sensor field", with_(b, "sensor.aperture", 1), "sensor.aperture", "unknown field")
         self.err("unknown sensor type", with_(b, "sensor.type", "ortho"), "sensor.type", "valid types")
         self.err("film type field", with_(b, "sensor.film.type", "hdrfilm"), "sensor.film.type", "unknown field")
-        self.err("film width float", with_(b, "sensor.film.width", 8.0), "sensor.film.width", "integer")
+        self.err("film width float", with_(b, "sensor.film.width", 8.0), "sensor.film.width", "expected u32")
         self.err("rfilter unknown", with_(b, "sensor.film.rfilter", {"type": "tent"}), "sensor.film.rfilter.type", "valid types")
         self.err("box radius", with_(b, "sensor.film.rfilter", {"type": "box", "radius": 1}), "sensor.film.rfilter.radius", "unknown field")
         self.err("sampler type", with_(b, "sensor.sampler", {"type": "stratified"}), "sensor.sampler.type", "unknown variant")
@@ -149,9 +145,9 @@ class Runner:
         self.err("shape type", with_(b, "shapes.0", {"type": "cylinder"}), "shapes[0].type", "valid types")
         self.err("shape field", with_(b, "shapes.0.radius", 1), "shapes[0].radius", "unknown field")
         self.err("emitter type", with_(b, "emitters.0", {"type": "spot"}), "emitters[0].type", "valid types")
-        self.err("shape emitter type", with_(b, "shapes.0.emitter", {"type": "point"}), "shapes[0].emitter.type", "valid types")
+        self.err("shape emitter type", with_(b, "shapes.0.emitter", {"type": "point"}), "shapes[0].emitter.type", "expected `area`")
         self.err("two constants", with_(b, "emitters", [{"type": "constant"}, {"type": "constant"}]), "emitters[1]", "only one")
-        self.err("bool as number", with_(b, "sensor.fov", True), "sensor.fov", "expected a number")
+        self.err("bool as number", with_(b, "sensor.fov", True), "sensor.fov", "expected f32")
 
         def check_integrator(c):
             i = c.template["integrator"]
@@ -171,10 +167,12 @@ class Runner:
         s = copy.deepcopy(b)
         del s["sensor"]["fov"]
         self.ok("no fov (50mm)", s)
-        self.err("fov and focal", with_(b, "sensor.focal_length", "35mm"), "sensor.focal_length", "not both")
+        self.err("fov and focal", with_(b, "sensor.focal_length", "35mm"), "sensor.fov", "not both")
         s2 = with_(s, "sensor.fov_axis", "y")
-        self.err("fov_axis without fov", s2, "sensor.fov_axis", "needs `fov`")
-        self.err("bad focal", with_(s, "sensor.focal_length", "wide"), "sensor.focal_length", "cannot read")
+        # neumann reads `fov_axis` only with `fov`; a focal length is a diagonal field of view.
+        self.ok("fov_axis without fov", s2,
+                lambda c: self.expect("focal length: diagonal", c.template["sensor"]["fov_axis"] == "diagonal"))
+        self.err("bad focal", with_(s, "sensor.focal_length", "wide"), "sensor.focal_length", "a length like")
         for ax in ["x", "y", "diagonal", "smaller", "larger"]:
             self.ok(f"fov_axis {ax}", with_(b, "sensor.fov_axis", ax))
         self.err("fov_axis bad", with_(b, "sensor.fov_axis", "z"), "sensor.fov_axis", "unknown variant")
@@ -184,7 +182,7 @@ class Runner:
         self.ok("thinlens focus", with_(with_(with_(b, "sensor.type", "thinlens"), "sensor.aperture_radius", 0.1), "sensor.focus_distance", 3))
         self.err("thinlens no aperture", with_(b, "sensor.type", "thinlens"), "sensor", "aperture_radius")
         self.err("pinhole aperture", with_(b, "sensor.aperture_radius", 0.1), "sensor.aperture_radius", "thinlens")
-        self.err("near >= far", with_(b, "sensor.near_clip", 1e5), "sensor.near_clip", "near_clip")
+        self.err("near >= far", with_(b, "sensor.near_clip", 1e5), "sensor.far_clip", "must exceed near_clip")
 
         # --- transforms -------------------------------------------------------------------------
         ops = [{"translate": [1, 2, 3]}, {"rotate": {"axis": [0, 1, 1], "angle": 33}}, {"scale": [1, 2, 3]},
@@ -196,7 +194,9 @@ class Runner:
 
         def check_tw(c):
             got = np.array(c.template["shape_000"]["to_world"].matrix)
-            self.expect("transform chain", np.array_equal(got, np.array(want.matrix)), f"{got} vs {np.array(want.matrix)}")
+            # neumann's product of the chain (f32) against Mitsuba's own: equal to rounding.
+            self.expect("transform chain", np.allclose(got, np.array(want.matrix), rtol=1e-6, atol=1e-6),
+                        f"{got} vs {np.array(want.matrix)}")
         self.ok("transform chain", with_(b, "shapes.0.to_world", ops), check_tw)
         rows = [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
         self.ok("matrix rows", with_(b, "shapes.0.to_world", [{"matrix": rows}]),
@@ -204,12 +204,12 @@ class Runner:
         self.err("matrix projective", with_(b, "shapes.0.to_world", [{"matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 1]}]),
                  "shapes[0].to_world[0].matrix", "affine")
         self.err("matrix 15", with_(b, "shapes.0.to_world", [{"matrix": [1] * 15}]), "shapes[0].to_world[0].matrix", "16 numbers")
-        self.err("op unknown", with_(b, "shapes.0.to_world", [{"shear": 1}]), "shapes[0].to_world[0].shear", "unknown transform")
-        self.err("op two keys", with_(b, "shapes.0.to_world", [{"translate": [0, 0, 0], "scale": 1}]), "shapes[0].to_world[0]", "exactly one key")
+        self.err("op unknown", with_(b, "shapes.0.to_world", [{"shear": 1}]), "shapes[0].to_world[0]", "unknown variant `shear`")
+        self.err("op two keys", with_(b, "shapes.0.to_world", [{"translate": [0, 0, 0], "scale": 1}]), "shapes[0].to_world[0]", "a single key")
         self.err("rotate zero axis", with_(b, "shapes.0.to_world", [{"rotate": {"axis": [0, 0, 0], "angle": 3}}]), "shapes[0].to_world[0].rotate.axis", "zero")
         self.err("rotate field", with_(b, "shapes.0.to_world", [{"rotate": {"axis": [0, 0, 1], "degrees": 3}}]), "shapes[0].to_world[0].rotate.degrees", "unknown field")
         self.err("look_at parallel", with_(b, "sensor.to_world", [{"look_at": {"origin": [0, 0, 4], "target": [0, 0, 0], "up": [0, 0, 1]}}]),
-                 "sensor.to_world[0].look_at.up", "parallel")
+                 "sensor.to_world[0].look_at", "parallel")
         def check_axis(c):
             got = np.array(c.template["shape_000"]["to_world"].matrix)
             want = np.array(T().rotate([0, 0.6, 0.8], 30).matrix)
@@ -217,7 +217,7 @@ class Runner:
         self.ok("rotate axis length", with_(b, "shapes.0.to_world", [{"rotate": {"axis": [0, 3, 4], "angle": 30}}]), check_axis)
         self.err("scale zero", with_(b, "shapes.0.to_world", [{"scale": [1, 0, 1]}]), "shapes[0].to_world[0].scale", "non-zero")
         self.err("integrator null", with_(b, "integrator", None), "integrator", "null")
-        self.err("translate 2", with_(b, "shapes.0.to_world", [{"translate": [0, 0]}]), "shapes[0].to_world[0].translate", "3 numbers")
+        self.err("translate 2", with_(b, "shapes.0.to_world", [{"translate": [0, 0]}]), "shapes[0].to_world[0].translate", "length 3")
 
         # --- spectra ----------------------------------------------------------------------------
         lams = np.array([360.0, 400.0, 455.5, 500.0, 561.0, 650.0, 700.0, 829.0])
@@ -242,15 +242,15 @@ class Runner:
         rgb = [0.2, 0.5, 0.7]
         want_rgb = self.eval_texture({"type": "rgb", "value": rgb}, lams)
         check_refl({"type": "rgb", "value": rgb}, want_rgb, "refl rgb")
-        self.err("refl rgb > 1", refl({"type": "rgb", "value": [1.2, 0.5, 0.5]}), "shapes[0].bsdf.reflectance", "outside [0,1]")
-        self.err("rgb scalar", refl({"type": "rgb", "value": 0.5}), "shapes[0].bsdf.reflectance.value", "3 numbers")
+        self.err("refl rgb > 1", refl({"type": "rgb", "value": [1.2, 0.5, 0.5]}), "shapes[0].bsdf.reflectance.value", "must be in [0, 1]")
+        self.err("rgb scalar", refl({"type": "rgb", "value": 0.5}), "shapes[0].bsdf.reflectance.value", "length 3")
         self.err("rgb extra", refl({"type": "rgb", "value": rgb, "scale": 2}), "shapes[0].bsdf.reflectance.scale", "unknown field")
         self.err("spectrum no type", refl({"value": 0.5}), "shapes[0].bsdf.reflectance", "string `type`")
         self.err("spectrum bad type", refl({"type": "srgb", "value": 0.5}), "shapes[0].bsdf.reflectance.type", "valid types")
-        self.err("tab decreasing", refl({"type": "spectrum", "value": [[500, 0.1], [400, 0.2]]}), "shapes[0].bsdf.reflectance.value[1]", "strictly increase")
-        self.err("tab negative", refl({"type": "spectrum", "value": [[400, 0.1], [500, -0.2]]}), "shapes[0].bsdf.reflectance.value[1]", "< 0")
+        self.err("tab decreasing", refl({"type": "spectrum", "value": [[500, 0.1], [400, 0.2]]}), "shapes[0].bsdf.reflectance.value[1][0]", "strictly increase")
+        self.err("tab negative", refl({"type": "spectrum", "value": [[400, 0.1], [500, -0.2]]}), "shapes[0].bsdf.reflectance.value[1][1]", ">= 0")
         self.err("tab one", refl({"type": "spectrum", "value": [[400, 0.1]]}), "shapes[0].bsdf.reflectance.value", "at least 2")
-        self.err("tab triple", refl({"type": "spectrum", "value": [[400, 0.1, 3]]}), "shapes[0].bsdf.reflectance.value[0]", "2 numbers")
+        self.err("tab triple", refl({"type": "spectrum", "value": [[400, 0.1, 3]]}), "shapes[0].bsdf.reflectance.value", "[wavelength_nm, value] pairs")
         self.err("spectrum bool", refl(True), "shapes[0].bsdf.reflectance", "boolean")
         self.err("spectrum list", refl([0.1, 0.2, 0.3]), "shapes[0].bsdf.reflectance", "an array")
 
@@ -260,8 +260,8 @@ class Runner:
         self.ok("ref", s, check)
         self.err("ref unknown", refl("nope"), "shapes[0].bsdf.reflectance", "unknown spectrum id")
         self.err("ref chain", with_(refl("a"), "spectra", {"a": "b", "b": 0.5}), "spectra.a", "cannot be a reference")
-        self.err("bad named spectrum", with_(b, "spectra", {"x": {"type": "rgb", "value": [1, 2]}}), "spectra.x.value", "3 numbers")
-        self.err("spectra not object", with_(b, "spectra", [1]), "spectra", "named spectra")
+        self.err("bad named spectrum", with_(b, "spectra", {"x": {"type": "rgb", "value": [1, 2]}}), "spectra.x.value", "length 3")
+        self.err("spectra not object", with_(b, "spectra", [1]), "spectra", "expected a map")
 
         # Emitter role.
         def emit(spec):
@@ -285,7 +285,7 @@ class Runner:
                        f"emit scaled blackbody {t:g} K", rtol=1e-4)
         check_emit({"type": "blackbody", "temperature": 3000, "scale": 0}, np.zeros(8), "emit blackbody scale 0")
         self.err("emit negative", emit(-1.0), "emitters[0].radiance", ">= 0")
-        self.err("emit rgb negative", emit({"type": "rgb", "value": [1, -1, 1]}), "emitters[0].radiance", ">= 0")
+        self.err("emit rgb negative", emit({"type": "rgb", "value": [1, -1, 1]}), "emitters[0].radiance.value[1]", ">= 0")
         self.err("blackbody T", emit({"type": "blackbody", "temperature": -5}), "emitters[0].radiance.temperature", "> 0")
         self.err("blackbody scale<0", emit({"type": "blackbody", "temperature": 5, "scale": -1}), "emitters[0].radiance.scale", ">= 0")
         self.err("blackbody field", emit({"type": "blackbody", "temperature": 5, "wavelength_min": 400}), "emitters[0].radiance.wavelength_min", "unknown field")
@@ -303,7 +303,10 @@ class Runner:
         self.ok("area", with_(b, "shapes.0.emitter", {"type": "area", "radiance": {"type": "rgb", "value": [5, 4, 3]}}))
         s = copy.deepcopy(b)
         s["shapes"][0] = {"type": "rectangle", "emitter": {"type": "area"}}
-        self.ok("area no bsdf", s, lambda c: self.expect("area default bsdf", "bsdf" not in c.template["shape_000"]))
+        # neumann's default BSDF under an emitter, written out: black diffuse (Mitsuba's too).
+        self.ok("area no bsdf", s, lambda c: self.expect(
+            "area default bsdf", c.template["shape_000"]["bsdf"] == {"type": "diffuse", "reflectance": 0.0},
+            str(c.template["shape_000"].get("bsdf"))))
 
         # --- BSDFs ------------------------------------------------------------------------------
         def bsdf(d):
@@ -323,39 +326,41 @@ class Runner:
         self.ok("conductor k only", bsdf({"type": "conductor", "k": 2.0}),
                 lambda c: self.expect("k only", c.template["shape_000"]["bsdf"]["eta"] == 0.0))
         self.err("conductor rgb eta", bsdf({"type": "conductor", "eta": {"type": "rgb", "value": [0.2, 0.9, 1.1]}}),
-                 "shapes[0].bsdf.eta", "clamps")
+                 "shapes[0].bsdf.eta", "RGB is not accepted")
         self.err("conductor rgb k via ref", with_(bsdf({"type": "conductor", "k": "kk"}), "spectra", {"kk": {"type": "rgb", "value": [3.9, 2.4, 2.2]}}),
-                 "spectra.kk", "clamps")
+                 "spectra.kk", "RGB is not accepted")
 
         def check_au(c):
             d = c.template["shape_000"]["bsdf"]
             got = self.eval_texture(d["eta"], np.array([450.0, 600.0, 750.0]), emitter=True)
-            self.expect("preset data", np.allclose(got, np.interp([450, 600, 750], [300, 600, 900], [1.8, 0.3, 0.2]), rtol=1e-5), str(got))
+            # neumann's own table, from the canonical form.
+            table = np.array(c.canonical["shapes"][0]["bsdf"]["eta"]["value"])
+            want = np.interp([450, 600, 750], table[:, 0], table[:, 1])
+            self.expect("preset data", np.allclose(got, want, rtol=1e-5), f"{got} vs {want}")
         self.ok("conductor preset", bsdf({"type": "conductor", "material": "Au"}), check_au)
         self.ok("roughconductor preset", bsdf({"type": "roughconductor", "material": "Au", "distribution": "ggx", "alpha": 0.2}))
-        self.ok("short preset warns", bsdf({"type": "conductor", "material": "Short"}),
+        self.ok("short table warns", bsdf({"type": "conductor", "eta": {"type": "spectrum", "value": [[400, 1], [700, 1]]}}),
                 lambda c: self.expect("short preset warns", any("covers only" in w for w in c.warnings)))
-        self.err("none + k", bsdf({"type": "conductor", "material": "none", "k": 1.0}), "shapes[0].bsdf.k", "not both")
+        self.err("none + k", bsdf({"type": "conductor", "material": "none", "k": 1.0}), "shapes[0].bsdf.material", "not both")
         self.err("blackbody reflectance", refl({"type": "blackbody", "temperature": 3000}), "shapes[0].bsdf.reflectance", "only valid as emission")
         self.err("alpha zero", bsdf({"type": "roughconductor", "alpha": 0}), "shapes[0].bsdf.alpha", "> 0")
-        self.err("roughdielectric name = value", bsdf({"type": "roughdielectric", "int_ior": "bk7", "ext_ior": 1.5046}), "shapes[0].bsdf.int_ior", "!=")
+        self.err("roughdielectric name = value", bsdf({"type": "roughdielectric", "int_ior": "bk7", "ext_ior": 1.5046}), "shapes[0].bsdf.int_ior", "must differ")
         self.err("sellmeier n < 1", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "B": [1, 0, 0], "C": [1, 0, 0]}}), "shapes[0].bsdf.int_ior", ">= 1")
         self.ok("sellmeier constant", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "B": [0, 0, 0], "C": [0, 0, 0]}}))
-        self.err("tab lambda 0", refl({"type": "spectrum", "value": [[0, 0.1], [500, 0.2]]}), "shapes[0].bsdf.reflectance.value[0]", "> 0")
-        self.err("preset + eta", bsdf({"type": "conductor", "material": "Au", "eta": 1.0}), "shapes[0].bsdf.eta", "not both")
-        self.err("preset unknown", bsdf({"type": "conductor", "material": "Xx"}), "shapes[0].bsdf.material", "unknown conductor preset")
-        self.err("preset without dump", bsdf({"type": "conductor", "material": "Au"}), "shapes[0].bsdf.material",
-                 "needs `neumann spectra`", with_presets=False)
+        self.err("tab lambda 0", refl({"type": "spectrum", "value": [[0, 0.1], [500, 0.2]]}), "shapes[0].bsdf.reflectance.value[0][0]", "> 0")
+        self.err("preset + eta", bsdf({"type": "conductor", "material": "Au", "eta": 1.0}), "shapes[0].bsdf.material", "not both")
+        self.err("preset unknown", bsdf({"type": "conductor", "material": "Xx"}), "shapes[0].bsdf.material", "unknown conductor `Xx`")
         self.ok("roughconductor aniso", bsdf({"type": "roughconductor", "alpha_u": 0.1, "alpha_v": 0.3, "sample_visible": False}))
         self.ok("roughconductor default alpha", bsdf({"type": "roughconductor"}))
-        self.err("alpha + alpha_u", bsdf({"type": "roughconductor", "alpha": 0.1, "alpha_u": 0.2, "alpha_v": 0.2}), "shapes[0].bsdf.alpha", "not both")
-        self.err("alpha_u alone", bsdf({"type": "roughconductor", "alpha_u": 0.2}), "shapes[0].bsdf", "`alpha_v` is missing")
+        self.err("alpha + alpha_u", bsdf({"type": "roughconductor", "alpha": 0.1, "alpha_u": 0.2, "alpha_v": 0.2}), "shapes[0].bsdf", "not both")
+        self.err("alpha_u alone", bsdf({"type": "roughconductor", "alpha_u": 0.2}), "shapes[0].bsdf.alpha_v", "`alpha_u` needs `alpha_v`")
         self.err("distribution", bsdf({"type": "roughconductor", "distribution": "phong"}), "shapes[0].bsdf.distribution", "unknown variant")
         self.err("conductor alpha", bsdf({"type": "conductor", "alpha": 0.1}), "shapes[0].bsdf.alpha", "unknown field")
 
         def check_diel(c):
             d = c.template["shape_000"]["bsdf"]
-            self.expect("dielectric defaults", d["int_ior"] == "bk7" and d["ext_ior"] == "air", str(d))
+            # Mitsuba's bk7 and air, as numbers (neumann resolves the names).
+            self.expect("dielectric defaults", d["int_ior"] == 1.5046 and d["ext_ior"] == 1.000277, str(d))
         self.ok("dielectric defaults explicit", bsdf({"type": "dielectric"}), check_diel)
         self.ok("dielectric numbers", bsdf({"type": "dielectric", "int_ior": 1.5, "ext_ior": 1}),
                 lambda c: self.expect("ior float", isinstance(c.template["shape_000"]["bsdf"]["ext_ior"], float)))
@@ -363,10 +368,10 @@ class Runner:
         self.err("dielectric unknown name", bsdf({"type": "dielectric", "int_ior": "glass"}), "shapes[0].bsdf.int_ior", "unknown IOR preset")
         self.err("dielectric negative", bsdf({"type": "dielectric", "int_ior": -1.5}), "shapes[0].bsdf.int_ior", "> 0")
         self.err("dielectric spectrum ior", bsdf({"type": "dielectric", "int_ior": {"type": "spectrum", "value": 1.5}}),
-                 "shapes[0].bsdf.int_ior.type", "valid types")
+                 "shapes[0].bsdf.int_ior.type", "expected `sellmeier`")
         self.ok("roughdielectric", bsdf({"type": "roughdielectric", "distribution": "ggx", "alpha": 0.2, "int_ior": 1.33,
                                          "specular_transmittance": 0.9}))
-        self.err("roughdielectric equal", bsdf({"type": "roughdielectric", "int_ior": 1.2, "ext_ior": 1.2}), "shapes[0].bsdf.int_ior", "!=")
+        self.err("roughdielectric equal", bsdf({"type": "roughdielectric", "int_ior": 1.2, "ext_ior": 1.2}), "shapes[0].bsdf.int_ior", "must differ")
 
         # Sellmeier: dispersive, rendered as a band sum.
         sf11 = {"type": "sellmeier", "B": [1.73848403, 0.311168974, 1.17490871], "C": [0.0136068604, 0.0615960463, 121.922711]}
@@ -387,12 +392,10 @@ class Runner:
         self.ok("sellmeier B/C", bsdf({"type": "dielectric", "int_ior": sf11, "ext_ior": 1.0}), check_disp)
         self.ok("sellmeier preset", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "material": "SF11"}}))
         self.ok("sellmeier ext", bsdf({"type": "roughdielectric", "ext_ior": sf11, "int_ior": 1.0}))
-        self.err("sellmeier both", bsdf({"type": "dielectric", "int_ior": dict(sf11, material="sf11")}), "shapes[0].bsdf.int_ior.material", "not both")
-        self.err("sellmeier B only", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "B": [1, 1, 1]}}), "shapes[0].bsdf.int_ior", "needs `B` and `C`")
+        self.err("sellmeier both", bsdf({"type": "dielectric", "int_ior": dict(sf11, material="sf11")}), "shapes[0].bsdf.int_ior", "either `material` or both")
+        self.err("sellmeier B only", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "B": [1, 1, 1]}}), "shapes[0].bsdf.int_ior", "either `material` or both")
         self.err("sellmeier unknown", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "material": "flint"}}),
                  "shapes[0].bsdf.int_ior.material", "unknown Sellmeier glass")
-        self.err("sellmeier no dump", bsdf({"type": "dielectric", "int_ior": {"type": "sellmeier", "material": "SF11"}}),
-                 "shapes[0].bsdf.int_ior.material", "needs `neumann spectra`", with_presets=False)
         self.err("sellmeier field", bsdf({"type": "dielectric", "int_ior": dict(sf11, D=[1, 2, 3])}), "shapes[0].bsdf.int_ior.D", "unknown field")
         # Known values: N-BK7 n_d = 1.5168 at 587.56 nm; Sellmeier formula with C in um^2.
         nd = sp.sellmeier(587.56, [1.03961212, 0.231792344, 1.01046945], [0.00600069867, 0.0200179144, 103.560653])
@@ -408,7 +411,7 @@ class Runner:
 
         # --- shapes -----------------------------------------------------------------------------
         self.ok("sphere", with_(b, "shapes.0", {"type": "sphere", "center": [0, 1, 0], "radius": 0.5, "to_world": [{"scale": 2}], "flip_normals": True}))
-        self.err("sphere nonuniform", with_(b, "shapes.0", {"type": "sphere", "to_world": [{"scale": [1, 2, 1]}]}), "shapes[0].to_world", "rotation")
+        self.err("sphere nonuniform", with_(b, "shapes.0", {"type": "sphere", "to_world": [{"scale": [1, 2, 1]}]}), "shapes[0].to_world", "only uniform scale")
         self.err("sphere mirror", with_(b, "shapes.0", {"type": "sphere", "to_world": [{"scale": [-1, 1, 1]}]}), "shapes[0].to_world", "rotation")
         self.err("sphere radius", with_(b, "shapes.0", {"type": "sphere", "radius": 0}), "shapes[0].radius", "> 0")
         self.ok("cube", with_(b, "shapes.0", {"type": "cube", "to_world": [{"scale": [1, 2, 3]}]}))
