@@ -18,7 +18,7 @@ fn furnace(bsdf: &str) -> Job {
     ))
 }
 
-/// The sRGB of the unit spectrum under Mitsuba's CIE normalisation (MITSUBA.md §2).
+/// The sRGB of the unit spectrum under Mitsuba's CIE normalisation (docs/conventions.md §2.4).
 const UNIT_RGB: [f64; 3] = [1.20609, 0.94918, 0.91017];
 
 fn check(name: &str, bsdf: &str) {

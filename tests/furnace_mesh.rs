@@ -11,7 +11,7 @@
 mod common;
 use common::*;
 
-/// The sRGB of the unit spectrum under Mitsuba's CIE normalisation (MITSUBA.md §2).
+/// The sRGB of the unit spectrum under Mitsuba's CIE normalisation (docs/conventions.md §2.4).
 const UNIT_RGB: [f64; 3] = [1.20609, 0.94918, 0.91017];
 
 const GLASS: &str = r#"{ "type": "dielectric", "int_ior": 1.5, "ext_ior": 1.0 }"#;

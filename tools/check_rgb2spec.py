@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compare neumann's Jakob–Hanika coefficient table with Mitsuba 3's.
 
-Two checks (MITSUBA.md §4.2):
+Two checks (docs/conventions.md §3.6, §3.7):
 
 1. Raw tables, entry by entry: ``data/srgb.rgb2spec`` (written by ``cargo run --release --bin
    rgb2spec_opt``) against ``mitsuba/data/srgb.coeff`` from the installed wheel. Differences are

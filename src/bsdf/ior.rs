@@ -3,7 +3,7 @@
 //!
 //! Dielectric names (`int_ior: "bk7"`) follow Mitsuba's `ior.h` table exactly, so a scene with the
 //! defaults `int_ior = "bk7"`, `ext_ior = "air"` gets η = 1.5046/1.000277 = 1.50418 as in Mitsuba
-//! (MITSUBA.md pitfall 7). Sellmeier glasses are a neumann extension: Mitsuba 3.9.1 has no
+//! (docs/conventions.md §6.4). Sellmeier glasses are a neumann extension: Mitsuba 3.9.1 has no
 //! dispersion, so the converter must build its reference another way.
 
 // The tables keep the digits of the published data, more than f32 holds.
@@ -150,7 +150,7 @@ pub fn sellmeier_preset(name: &str) -> Option<Ior> {
 pub const CONDUCTOR_PRESETS: &[&str] = &["none", "Ag", "Al", "Au", "Cu"];
 
 /// Complex IOR (η, k) of a named conductor, as piecewise-linear spectra over the measured range
-/// (zero outside it, as Mitsuba's `irregular` spectra: MITSUBA.md pitfall 5).
+/// (zero outside it, as Mitsuba's `irregular` spectra: docs/conventions.md §3.2).
 ///
 /// `"none"` is Mitsuba's default: η = 0, k = 1, a perfect mirror (R = 1 at every angle).
 /// The metal tables are the luxpop.com compilation that Mitsuba ships as `data/ior/<name>.eta.spd`
@@ -264,7 +264,7 @@ mod tests {
         assert_eq!(dielectric_preset("BK7"), Some(1.5046));
         assert_eq!(dielectric_preset("Water Ice"), Some(1.31));
         assert_eq!(dielectric_preset("glass"), None);
-        // MITSUBA.md pitfall 7: the default bk7/air gives 1.50418, and polypropylene/air 1.48959.
+        // docs/conventions.md §6.4: the default bk7/air gives 1.50418, and polypropylene/air 1.48959.
         let eta = dielectric_preset("bk7").unwrap() / dielectric_preset("air").unwrap();
         assert!((eta - 1.50418).abs() < 5e-6, "{eta}");
         let eta = dielectric_preset("polypropylene").unwrap() / dielectric_preset("air").unwrap();

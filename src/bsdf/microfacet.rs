@@ -4,7 +4,7 @@
 //! * D is normalised so that ∫ D(m) cos θm dω = 1; it is set to 0 where D·cos θm ≤ 1e-20.
 //! * [`Microfacet::g1`] is Mitsuba's: exact for GGX, the rational approximation of Walter et al.
 //!   2007 (< 0.35 % error) for Beckmann, 0 when the direction sees the back of the facet; G is the
-//!   separable product G1(wi)·G1(wo) (MITSUBA.md pitfall 8). These enter `eval`.
+//!   separable product G1(wi)·G1(wo) (docs/conventions.md §6.5). These enter `eval`.
 //! * Visible-normal sampling draws m with density D_wi(m) = G1(wi)·max(0, wi·m)·D(m)/cos θi. The
 //!   G1 there is the visible-area normalisation, so [`Microfacet::pdf`] uses the *exact* Smith G1
 //!   (erf form for Beckmann) to be the true density of [`Microfacet::sample`]; Mitsuba's pdf uses

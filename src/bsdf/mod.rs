@@ -7,7 +7,7 @@
 //! * [`Bxdf::eval`] returns `f(wi, wo) · |cos θo|`, the **cosine included**.
 //! * [`Bxdf::sample`] returns `weight = eval / pdf` (for delta lobes, the lobe's value / its
 //!   discrete probability) and `pdf` in solid angle (for delta lobes, the discrete probability).
-//! * Sidedness (MITSUBA.md §7): `diffuse`, `conductor`, `roughconductor` are one-sided and black
+//! * Sidedness (docs/conventions.md §5.6): `diffuse`, `conductor`, `roughconductor` are one-sided and black
 //!   when `cos θi ≤ 0` or (for reflection) `cos θo ≤ 0`; `dielectric`, `roughdielectric` are
 //!   two-sided and swap the IORs when `cos θi < 0`.
 //! * A dispersive BSDF ([`Bsdf::is_dispersive`]) uses the hero wavelength's IOR; the integrator

@@ -1,4 +1,4 @@
-//! Perspective and thin-lens cameras with Mitsuba's conventions (MITSUBA.md §9).
+//! Perspective and thin-lens cameras with Mitsuba's conventions (docs/conventions.md §9).
 //!
 //! ```json
 //! { "type": "perspective", "fov": 39.3, "fov_axis": "smaller",
@@ -212,7 +212,7 @@ mod tests {
 
     #[test]
     fn fov_axes() {
-        // MITSUBA.md §9: a 64×32 film, fov = 2·atan(1/5) on y → horizontal tan = 2/5.
+        // docs/conventions.md §9.1: a 64×32 film, fov = 2·atan(1/5) on y → horizontal tan = 2/5.
         let f = 2.0 * (1.0f32 / 5.0).atan();
         let fx = horizontal_fov(f.to_degrees(), FovAxis::Y, 64, 32);
         assert!(((fx * 0.5).tan() - 0.4).abs() < 1e-5);

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 
-/// `M_XYZ→sRGB · x̄ȳz̄(λ)` (MITSUBA.md §2): the 5 nm table by direct index arithmetic, 0 outside.
+/// `M_XYZ→sRGB · x̄ȳz̄(λ)` (docs/conventions.md §2.1): the 5 nm table by direct index arithmetic, 0 outside.
 pub(crate) use crate::spectrum::cie::rgb_bar;
 pub(crate) use crate::spectrum::cie::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, XYZ_TO_SRGB};
 

@@ -5,7 +5,7 @@
 //! | box (default) | `{"type": "box"}` | — | only the integer pixel the sample was generated in |
 //! | gaussian | `{"type": "gaussian", "stddev": 0.5}` | `stddev` (px, default 0.5) | radius 4σ around the sample |
 //!
-//! Mitsuba 3 conventions (MITSUBA.md §3): pixel (i, j) covers `[i, i+1) × [j, j+1)` with its centre
+//! Mitsuba 3 conventions (docs/conventions.md §8): pixel (i, j) covers `[i, i+1) × [j, j+1)` with its centre
 //! at `+0.5`; the Gaussian is separable, `w(dx)·w(dy)`, with
 //! `w(d) ≈ max(0, exp(−d²/2σ²) − exp(−r²/2σ²))` of the distance `d` from a sample to a pixel
 //! centre, evaluated with Mitsuba's own polynomial approximation ([`GaussianKernel`]). Weights
@@ -145,7 +145,7 @@ mod tests {
 
     #[test]
     fn gaussian_relative_weights_match_mitsuba() {
-        // MITSUBA.md §3: w(0.5) = 0.606, w(1) = 0.135, w(2) ≈ 0, relative to w(0).
+        // docs/conventions.md §8.4: w(0.5) = 0.606, w(1) = 0.135, w(2) ≈ 0, relative to w(0).
         let f = Filter::MITSUBA_DEFAULT;
         let w0 = f.eval_1d(0.0);
         assert!((f.eval_1d(0.5) / w0 - 0.606).abs() < 1e-3);

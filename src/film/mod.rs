@@ -1,5 +1,5 @@
 //! The film: turns camera samples (four-wavelength radiance) into pixels, like Mitsuba 3's
-//! `hdrfilm` (MITSUBA.md §2–3), and writes them as EXR (float32) or PNG previews.
+//! `hdrfilm` (docs/conventions.md §2, §8, §11), and writes them as EXR (float32) or PNG previews.
 //!
 //! ## What a sample becomes
 //! A sample with radiance `L_k` at wavelengths `λ_k` drawn with densities `pdf_k` is converted at

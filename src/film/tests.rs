@@ -341,7 +341,7 @@ fn spectral_bands_estimate_the_band_average() {
 
 #[test]
 fn unit_spectrum_gives_mitsuba_equal_energy_white() {
-    // MITSUBA.md §2: a unit spectrum gives sRGB = (1.20609, 0.94918, 0.91017),
+    // docs/conventions.md §2.4: a unit spectrum gives sRGB = (1.20609, 0.94918, 0.91017),
     // XYZ = (1.00108, 1.00100, 1.00133). Stratified wavelengths make the estimate exact to ~1e-6.
     let mut f = film(1, 1, Filter::Box, 0);
     let n = 100_000;

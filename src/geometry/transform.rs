@@ -54,7 +54,7 @@ impl Transform {
         self.m == Mat4::IDENTITY
     }
     /// Mitsuba's `look_at(origin, target, up)`: camera-local +x = left = normalize(up × d),
-    /// +y = d × left, +z = d = normalize(target − origin) (MITSUBA.md §9). `None` when degenerate.
+    /// +y = d × left, +z = d = normalize(target − origin) (docs/conventions.md §9.2). `None` when degenerate.
     pub fn look_at(origin: Vec3, target: Vec3, up: Vec3) -> Option<Transform> {
         let d = (target - origin).normalize_or_zero();
         let left = up.normalize_or_zero().cross(d);

@@ -5,7 +5,7 @@
 //! combined with the power heuristic. The series is truncated by `max_depth` (number of path
 //! segments, Mitsuba's meaning: 1 = directly visible emitters only, −1 = unlimited) and, without
 //! bias, by Russian roulette from `rr_depth` with survival probability
-//! `q = min(max_λ(β) · η², 0.95)` (MITSUBA.md §10).
+//! `q = min(max_λ(β) · η², 0.95)` (docs/conventions.md §7.2).
 //!
 //! Sample dimensions are drawn in the order [`crate::sampling`] documents: per vertex the light
 //! choice and light point (NEE, when used), the BSDF lobe and direction, then Russian roulette.

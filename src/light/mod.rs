@@ -7,7 +7,7 @@
 //! | `directional` | `direction` (of travel), `irradiance` | W·m⁻²·nm⁻¹ perpendicular to the beam |
 //! | `constant` | `radiance` | W·m⁻²·sr⁻¹·nm⁻¹ from every direction, at infinity |
 //!
-//! Conventions follow Mitsuba 3 (MITSUBA.md §6): a delta light (point, directional) has no MIS and
+//! Conventions follow Mitsuba 3 (docs/conventions.md §4): a delta light (point, directional) has no MIS and
 //! is invisible to camera and BSDF rays; the constant environment is occluded by everything.
 
 //!

@@ -1,4 +1,4 @@
-//! Triangle meshes: plain flat arrays in world space (STYLE.md §7), Mitsuba's built-in
+//! Triangle meshes: plain flat arrays in world space (a triangle is `(mesh, index)`), Mitsuba's built-in
 //! `rectangle` and `cube`, and the area distribution used to sample them.
 
 use super::PositionSample;

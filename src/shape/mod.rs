@@ -7,7 +7,7 @@
 //!   CDF, a disk's frame). The lead's scene code attaches materials and emitters by the shape's
 //!   index in the `Vec<Shape>` handed to [`crate::accel::Aggregate::new`]; the aggregate reads
 //!   each shape's [`Shape::primitive`]s and asks the shape for the [`SurfaceInteraction`] of a hit.
-//! * Normals (MITSUBA.md §8): a triangle's geometric normal is `normalize((p1−p0)×(p2−p0))`, so
+//! * Normals (docs/conventions.md §5.1): a triangle's geometric normal is `normalize((p1−p0)×(p2−p0))`, so
 //!   counter-clockwise winding is the front; the shading normal is the interpolated vertex normal
 //!   (or the geometric normal when the mesh has none); spheres and disks have shading normal =
 //!   geometric normal = the analytic outward normal. `flip_normals` negates both.

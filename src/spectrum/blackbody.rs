@@ -1,4 +1,4 @@
-//! Planck's law in Mitsuba's absolute units (MITSUBA.md §5).
+//! Planck's law in Mitsuba's absolute units (docs/conventions.md §3.4).
 
 /// Spectral radiance of a blackbody at `lambda_nm` and temperature `t` (K), in W·m⁻²·sr⁻¹·nm⁻¹:
 /// `B(λ) = 1e-9 · 2hc² / (λ⁵ (exp(hc/(λkT)) − 1))` with λ in metres inside the formula.
@@ -18,7 +18,7 @@ pub fn planck(lambda_nm: f32, t: f32) -> f32 {
 mod tests {
     #[test]
     fn planck_matches_mitsuba_value() {
-        // MITSUBA.md §5: at 5000 K, B(500 nm) = 12107.
+        // docs/conventions.md §3.4: at 5000 K, B(500 nm) = 12107.
         let b = super::planck(500.0, 5000.0);
         assert!((b - 12107.0).abs() < 2.0, "{b}");
     }

@@ -1,6 +1,6 @@
 //! CIE 1931 2° colour matching functions and the CIE D65 illuminant, tabulated every 5 nm over
 //! 360–830 nm (95 nodes), linearly interpolated and zero outside — exactly how Mitsuba 3's
-//! spectral variants evaluate them (MITSUBA.md §2, §4.3).
+//! spectral variants evaluate them (docs/conventions.md §2.1, §3.3).
 //!
 //! The x̄ȳz̄ values are the standard CIE 1931 data at 5 nm (the 1 nm table decimated), as used by
 //! both Mitsuba (`src/core/spectrum.cpp`) and its `rgb2spec_opt` fit (`details/cie1931.h`).
@@ -23,7 +23,7 @@ pub const CIE_MAX: f32 = 830.0;
 pub const CIE_STEP: f32 = 5.0;
 
 /// `MI_CIE_Y_NORMALIZATION`: makes a unit spectrum integrate to Y ≈ 1 (1.00100 with the
-/// piecewise-linear 5 nm ȳ, whose own integral is 106.857; see MITSUBA.md §2).
+/// piecewise-linear 5 nm ȳ, whose own integral is 106.857; see docs/conventions.md §2.2).
 pub const CIE_Y_NORMALIZATION: f32 = 1.0 / 106.7502593994140625;
 
 /// `MI_CIE_D65_NORMALIZATION`: D65 (100 at 560 nm) times this has luminance ≈ 1.
@@ -300,7 +300,7 @@ mod tests {
 
     #[test]
     fn reference_nodes() {
-        // MITSUBA.md §2: ȳ(555) = 1, x̄(600) = 1.0622, z̄ = 0 from 650 nm up.
+        // docs/conventions.md §2.1: ȳ(555) = 1, x̄(600) = 1.0622, z̄ = 0 from 650 nm up.
         assert_eq!(xyz_bar(555.0).y, 1.0);
         assert_eq!(xyz_bar(600.0).x, 1.0622);
         for l in (650..=830).step_by(5) {
@@ -348,20 +348,20 @@ mod tests {
 
     #[test]
     fn d65_luminance() {
-        // MITSUBA.md §4.3: ∫ D65_norm ȳ dλ / 106.75… = 0.99989.
+        // docs/conventions.md §3.3: ∫ D65_norm ȳ dλ / 106.75… = 0.99989.
         let y = xyz_of(d65_norm)[1];
         assert!((y - 0.99989).abs() < 1e-5, "{y}");
     }
 
     #[test]
     fn d65_renders_white() {
-        // MITSUBA.md §2: D65 scaled to 1 gives sRGB ≈ (0.99999, 0.99987, 0.99980).
+        // docs/conventions.md §2.4: D65 scaled to 1 gives sRGB ≈ (0.99999, 0.99987, 0.99980).
         assert_close(rgb_of(d65_norm), [0.99999, 0.99987, 0.99980], 1e-4, "D65");
     }
 
     #[test]
     fn unit_spectrum() {
-        // MITSUBA.md §2: XYZ = (1.00108, 1.00100, 1.00133), sRGB = (1.20609, 0.94918, 0.91017).
+        // docs/conventions.md §2.4: XYZ = (1.00108, 1.00100, 1.00133), sRGB = (1.20609, 0.94918, 0.91017).
         assert_close(
             xyz_of(|_| 1.0),
             [1.00108, 1.00100, 1.00133],

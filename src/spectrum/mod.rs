@@ -3,7 +3,7 @@
 //! blackbody, D65) evaluated at a path's wavelengths.
 //!
 //! Only the film converts to XYZ/RGB (see `film`). Conventions follow Mitsuba 3's spectral variants
-//! (`../shared/MITSUBA.md` §1–5): 360–830 nm, the CIE 1931 2° 5 nm table, K = 106.7502593994140625.
+//! (`docs/conventions.md` §1–3): 360–830 nm, the CIE 1931 2° 5 nm table, K = 106.7502593994140625.
 
 pub mod blackbody;
 pub mod cie;
@@ -18,7 +18,7 @@ pub enum Spectrum {
     /// The same value at every wavelength (Mitsuba `uniform`).
     Constant(f32),
     /// `scale · S(λ)` with `S` the sigmoid polynomial of [`rgb2spec::eval_sigmoid`]; times the
-    /// normalised D65 illuminant when `illuminant` (Mitsuba's RGB emitter semantics, §4.3).
+    /// normalised D65 illuminant when `illuminant` (Mitsuba's RGB emitter semantics, §3.8).
     Rgb {
         coeffs: [f32; 3],
         scale: f32,
@@ -144,7 +144,7 @@ mod tests {
 
     #[test]
     fn piecewise_is_zero_outside_and_linear_inside() {
-        // MITSUBA.md §5: eval at 380/400/575/660 gave 0, 0.1, 0.7, 0.
+        // docs/conventions.md §3.2: eval at 380/400/575/660 gave 0, 0.1, 0.7, 0.
         let p = PiecewiseLinear::new(vec![400.0, 500.0, 650.0], vec![0.1, 0.5, 0.9]);
         assert_eq!(p.eval(380.0), 0.0);
         assert!((p.eval(400.0) - 0.1).abs() < 1e-6);

@@ -4,7 +4,7 @@
 //! sigmoid ([`eval_sigmoid`]). The coefficients for every sRGB colour are precomputed on a 3 × 64³
 //! grid by our own optimiser (the `rgb2spec_opt` binary, `src/bin/rgb2spec_opt/`) under the
 //! same conditions as Mitsuba's `rgb2spec_opt`, and looked up exactly as Mitsuba's
-//! `rgb2spec_fetch` does (MITSUBA.md §4.2), so that reflectances and RGB emitters match Mitsuba's.
+//! `rgb2spec_fetch` does (docs/conventions.md §3.7), so that reflectances and RGB emitters match Mitsuba's.
 //!
 //! Table file (`data/srgb.rgb2spec`, little-endian), Mitsuba's `srgb.coeff` layout without its
 //! trailing forward-model block (either is accepted on reading):
@@ -23,7 +23,7 @@ use std::sync::OnceLock;
 
 use super::Spectrum;
 
-/// `S(λ) = max(0, 0.5 + v / (2 √(1 + v²)))` with `v = c0 λ² + c1 λ + c2`, λ in nm (MITSUBA.md §4.2).
+/// `S(λ) = max(0, 0.5 + v / (2 √(1 + v²)))` with `v = c0 λ² + c1 λ + c2`, λ in nm (docs/conventions.md §3.5).
 #[inline]
 pub fn eval_sigmoid(c: [f32; 3], lambda: f32) -> f32 {
     // Plain multiply-adds: `mul_add` is a libm call on baseline x86-64, and the fused rounding
@@ -149,7 +149,7 @@ impl Rgb2Spec {
     }
 
     /// Sigmoid coefficients (λ in nm) for an RGB reflectance, exactly as Mitsuba's lookup
-    /// (MITSUBA.md §4.2): components are clamped to [0, 1]; greys use the analytic solution;
+    /// (docs/conventions.md §3.7): components are clamped to [0, 1]; greys use the analytic solution;
     /// otherwise trilinear interpolation in the block of the largest component.
     pub fn fetch(&self, rgb: [f32; 3]) -> [f32; 3] {
         // `min` then `max`, like the C macros: NaN becomes 1 (`clamp` would keep the NaN).
@@ -224,7 +224,7 @@ pub fn srgb() -> &'static Rgb2Spec {
     })
 }
 
-/// Constructors from RGB triples, by role (STYLE.md §5).
+/// Constructors from RGB triples, by role (docs/conventions.md §3.1).
 impl Spectrum {
     /// A bounded reflectance-like colour (Mitsuba `srgb`): components outside [0, 1] are clamped
     /// by the lookup, so the scene parser should reject them first (Mitsuba throws).
@@ -236,7 +236,7 @@ impl Spectrum {
         }
     }
 
-    /// An RGB emitter colour (Mitsuba `d65` with a colour, MITSUBA.md §4.3):
+    /// An RGB emitter colour (Mitsuba `d65` with a colour, docs/conventions.md §3.8):
     /// `L(λ) = f · D65_norm(λ) · S(λ)` with `f = 2·max(r, g, b)` and `S` fitted to `rgb / f`,
     /// whose largest component is ½. Black (or all non-positive) gives `Constant(0)`.
     pub fn from_rgb_illuminant(rgb: [f32; 3]) -> Spectrum {
@@ -391,7 +391,7 @@ mod tests {
         // Mitsuba 3.9.1's own `{'type': 'd65', 'color': [1, 0, 0]}` evaluated on a 0.1 nm grid
         // and integrated the same way (× linear_rgb_rec / 106.75…) gives
         // (1.0000317, −7.49962e-5, −1.40934e-5), with coefficients fetch((½, 0, 0)) =
-        // (1.008e-4, −0.0758821, 8.28725). (MITSUBA.md §4.3 quotes a rendered
+        // (1.008e-4, −0.0758821, 8.28725). (docs/conventions.md §3.8: older notes quoted a rendered
         // (0.924, −0.0007, −0.0001), which this spectrum does not integrate to.)
         let s = Spectrum::from_rgb_illuminant([1.0, 0.0, 0.0]);
         let Spectrum::Rgb {

@@ -2,7 +2,7 @@
 //!
 //! Every camera path carries [`N_LAMBDA`] wavelengths. They are drawn from one random number `u`
 //! exactly as Mitsuba 3's spectral variants do: lane k uses `u_k = u + k/4` (wrapped to [0,1)) and
-//! the inverse CDF of the visible-importance density of Radziszewski et al. (MITSUBA.md §1), so every
+//! the inverse CDF of the visible-importance density of Radziszewski et al. (docs/conventions.md §1.3), so every
 //! lane is marginally distributed with that density. A dispersive interface keeps only the hero
 //! lane (lane 0) from then on, as pbrt-v4's `TerminateSecondary` does.
 
@@ -146,7 +146,7 @@ pub struct SampledWavelengths {
     pub pdf: SampledSpectrum,
 }
 
-/// Mitsuba's visible-importance wavelength density (MITSUBA.md §1):
+/// Mitsuba's visible-importance wavelength density (docs/conventions.md §1.3):
 /// `pdf(λ) = 0.003939804229326285 / cosh²(0.0072 (λ − 538))` on [360, 830].
 #[inline]
 pub fn visible_pdf(lambda: f32) -> f32 {
@@ -164,7 +164,7 @@ pub fn sample_visible(u: f32) -> f32 {
 }
 
 impl SampledWavelengths {
-    /// Draw four wavelengths from one uniform number, stratified by shifting (MITSUBA.md §1).
+    /// Draw four wavelengths from one uniform number, stratified by shifting (docs/conventions.md §1.2).
     pub fn sample_visible(u: f32) -> Self {
         let mut lambda = SampledSpectrum::ZERO;
         let mut pdf = SampledSpectrum::ZERO;
@@ -220,7 +220,7 @@ mod tests {
 
     #[test]
     fn visible_pdf_matches_mitsuba_values() {
-        // MITSUBA.md §1: pdf(360)=1.0468e-3, pdf(538)=3.9398e-3, pdf(830)=2.2832e-4.
+        // docs/conventions.md §1.3: pdf(360)=1.0468e-3, pdf(538)=3.9398e-3, pdf(830)=2.2832e-4.
         assert!((visible_pdf(360.0) - 1.0468e-3).abs() < 1e-6);
         assert!((visible_pdf(538.0) - 3.9398e-3).abs() < 1e-6);
         assert!((visible_pdf(830.0) - 2.2832e-4).abs() < 1e-7);
@@ -238,7 +238,7 @@ mod tests {
 
     #[test]
     fn shifted_sampling_matches_mitsuba() {
-        // MITSUBA.md §1: u=0.1 gave λ=(424.34, 507.33, 571.94, 657.50).
+        // docs/conventions.md §1.2: u=0.1 gave λ=(424.34, 507.33, 571.94, 657.50).
         let wl = SampledWavelengths::sample_visible(0.1);
         let expect = [424.34, 507.33, 571.94, 657.50];
         for k in 0..4 {

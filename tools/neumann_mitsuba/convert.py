@@ -5,9 +5,8 @@ scenes/README.md): neumann has already read and checked the file, filled in ever
 resolved presets and spectrum references and multiplied out the `to_world` chains. So this file
 holds no field lists, defaults or checks of neumann's; it only says how each canonical field is
 written for Mitsuba, and stops with a `ConvertError` naming the JSON path where Mitsuba cannot
-render what neumann does. The conventions it must respect are in the shared MITSUBA.md
-(../shared/MITSUBA.md from the repository root); the comments cite its sections (§) and
-pitfalls (P).
+render what neumann does. The conventions it must respect are in docs/conventions.md (from the
+repository root); the comments cite its sections (§).
 
 Some scenes need several Mitsuba renders combined (a dispersive glass is the sum of narrow-band
 renders; motion blur, later, the average over shutter instants). So the converter builds a
@@ -30,10 +29,10 @@ import numpy as np
 from . import spectra as sp
 from .canonical import REPO, Canonical, ConvertError
 
-# Spectrum roles (MITSUBA.md §4.1): how a plain number or an RGB triple is read.
+# Spectrum roles (docs/conventions.md §3.1): how a plain number or an RGB triple is read.
 REFLECTANCE = "reflectance"  # number = flat; rgb = bounded sigmoid upsampling
 UNBOUNDED = "unbounded"      # conductor eta/k: number = flat (neumann refuses rgb: P4)
-EMITTER = "emitter"          # number v = v*D65; rgb = D65-based (§4.3)
+EMITTER = "emitter"          # number v = v*D65; rgb = D65-based (§3.8)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -89,7 +88,7 @@ def map_spectrum(s: Any, role: str) -> Any:
     ("no probability mass found"), even for the number 0 as an emission (0 x D65)."""
     if isinstance(s, (int, float)):
         # Reflectance/IOR: a float is `uniform` v. Emitter: a float is v*D65 in Mitsuba, which is
-        # also neumann's meaning (P1), so the number maps as is in every role.
+        # also neumann's meaning (§3.1), so the number maps as is in every role.
         return ZERO if role == EMITTER and s == 0 else float(s)
     ty = s["type"]
     if ty == "rgb":
@@ -108,7 +107,7 @@ def map_spectrum(s: Any, role: str) -> Any:
             return ZERO
         if scale == 1.0:
             return {"type": "blackbody", "temperature": t}
-        # Mitsuba's blackbody has no `scale` (P6): tabulate s*B(lambda) finely instead.
+        # Mitsuba's blackbody has no `scale` (§3.4): tabulate s*B(lambda) finely instead.
         lam, val = sp.blackbody_table(t, scale)
         return sp.regular(lam[0], lam[-1], val)
     if ty == "d65":
@@ -252,7 +251,7 @@ class Converter:
                                f"strategy `{v['strategy']}` has no Mitsuba equivalent: Mitsuba's "
                                "`path` integrator always combines BSDF sampling and NEE with MIS "
                                "(power heuristic) and has no switch; only `mis` can be referenced")
-        # Both count path segments, as neumann (P12).
+        # Both count path segments, as neumann (§7.1).
         return {"type": "path", "max_depth": v["max_depth"], "rr_depth": v["rr_depth"],
                 "hide_emitters": v["hide_emitters"]}
 
@@ -260,7 +259,7 @@ class Converter:
         d: dict[str, Any] = {"type": v["type"], "fov": float(v["fov"]), "fov_axis": v["fov_axis"]}
         tw = self.transform(v["to_world"])
         if not is_affine_rigid(np.array(tw.matrix)):
-            # neumann allows a shear without scale; Mitsuba forbids both (P14).
+            # neumann allows a shear without scale; Mitsuba forbids both (§9.3).
             raise ConvertError(f"{path}.to_world", "Mitsuba forbids scale or shear in a camera's to_world")
         d["to_world"] = tw
         d["near_clip"] = float(v["near_clip"])
@@ -286,7 +285,7 @@ class Converter:
     def film(v: dict) -> dict:
         rf = v["rfilter"]
         rf = {"type": "box"} if rf["type"] == "box" else {"type": "gaussian", "stddev": float(rf["stddev"])}
-        # Always explicit: neumann's default filter is box, Mitsuba's gaussian (P11); float32 (P16).
+        # Always explicit: neumann's default filter is box, Mitsuba's gaussian (§8.1); float32 (§11.6).
         return {"type": "hdrfilm", "width": v["width"], "height": v["height"], "rfilter": rf,
                 "pixel_format": "rgb", "component_format": "float32"}
 
@@ -335,7 +334,7 @@ class Converter:
                 d[key] = self.spectrum(v[key], f"{path}.{key}", UNBOUNDED)
                 self.warn_partial_table(v[key], f"{path}.{key}")
         else:
-            # Always both, explicitly: Mitsuba's defaults are bk7/air (P7).
+            # Always both, explicitly: Mitsuba's defaults are bk7/air (§6.4).
             for key in ("int_ior", "ext_ior"):
                 d[key] = self.ior_value(v[key], f"{path}.{key}")
             d["specular_transmittance"] = self.spectrum(v["specular_transmittance"],
@@ -387,7 +386,7 @@ class Converter:
         elif ty in ("obj", "ply"):
             d["filename"] = v["filename"]  # absolute in the canonical form
             # Passed as neumann has them (both follow Mitsuba: smooth angle-weighted vertex
-            # normals when the file has none, unless face_normals; P10).
+            # normals when the file has none, unless face_normals; §5.3).
             d["face_normals"] = v["face_normals"]
             # Explicit: neumann's default is true for both formats, Mitsuba's ply default false.
             d["flip_tex_coords"] = v["flip_tex_coords"]

@@ -1,6 +1,6 @@
 """Spectral helpers: Mitsuba's blackbody, Sellmeier glasses, wavelength bands, tabulated spectra.
 
-Nothing here needs Mitsuba; the formulas and constants are those of ../shared/MITSUBA.md §5.
+Nothing here needs Mitsuba; the formulas and constants are those of docs/conventions.md §3.2–3.4 and §6.4.
 """
 
 from __future__ import annotations

@@ -602,7 +602,7 @@ mod tests {
         let s = brightness_axis(64);
         assert_eq!(s[0], 0.0);
         assert_eq!(s[63], 1.0);
-        // MITSUBA.md §4.2: scale[1] = 1.677e-6 (srgb.coeff holds 1.6770449e-6).
+        // docs/conventions.md §3.6: scale[1] = 1.677e-6 (srgb.coeff holds 1.6770449e-6).
         assert_eq!(s[1], 1.6770449e-6);
         assert!(s.windows(2).all(|w| w[0] < w[1]));
     }

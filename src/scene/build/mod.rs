@@ -29,15 +29,15 @@ use std::path::Path;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
-/// How a spectrum-valued parameter is read (STYLE.md §5).
+/// How a spectrum-valued parameter is read (docs/conventions.md §3.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Role {
     /// Reflectance-like, bounded in [0, 1]; a number is a constant.
     Reflectance,
     /// Unbounded, e.g. a complex IOR's η or k; a number is a constant; RGB is refused
-    /// (Mitsuba clamps RGB IORs to [0, 1] silently, pitfall 4).
+    /// (Mitsuba clamps RGB IORs to [0, 1] silently: docs/conventions.md §3.9).
     Unbounded,
-    /// Emission; a number v means v·D65 and RGB is D65-based (Mitsuba §4.3).
+    /// Emission; a number v means v·D65 and RGB is D65-based (docs/conventions.md §3.8).
     Illuminant,
 }
 
