@@ -91,7 +91,7 @@ enum Command {
         #[arg(long, required = true)]
         canonical: bool,
     },
-    /// Print the built-in named spectra (conductor presets) for the Mitsuba converter.
+    /// Print the built-in named spectra: conductor presets (η, k) and Sellmeier glasses.
     Spectra {
         /// As JSON: {name: {eta: [[λ, v], ...], k: [[λ, v], ...]}}.
         #[arg(long)]

@@ -120,7 +120,7 @@ const MIXED: u32 = 1 << 31;
 /// The closest hit during traversal: where on the ray, barycentrics, and the primitive's
 /// position in the BVH's own (leaf-ordered) arrays.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct RawHit {
+pub(crate) struct RawHit {
     t: f32,
     b1: f32,
     b2: f32,
@@ -739,6 +739,29 @@ impl Bvh {
     /// `ray.time`).
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
+        let h = self.intersect_raw(ray, t_max)?;
+        Some(self.preliminary(&h))
+    }
+
+    /// The preliminary intersection of a raw hit: ids and the triangle's cached vertices.
+    #[inline(always)]
+    pub(crate) fn preliminary(&self, h: &RawHit) -> PreliminaryIntersection {
+        let slot = h.slot as usize;
+        let (shape, prim) = self.ids[slot];
+        PreliminaryIntersection {
+            t: h.t,
+            b1: h.b1,
+            b2: h.b2,
+            shape,
+            prim,
+            tri: self.geom[slot].p.map(Vec3::from),
+        }
+    }
+
+    /// The closest hit as traversal leaves it (distance, barycentrics, slot): small enough to
+    /// come back in registers, so the caller builds the [`PreliminaryIntersection`] inline.
+    #[inline]
+    pub(crate) fn intersect_raw(&self, ray: &Ray, t_max: f32) -> Option<RawHit> {
         if self.geom.is_empty() {
             return None;
         }
@@ -757,18 +780,7 @@ impl Bvh {
             (true, true, false) => self.traverse::<false, true, true, false>(&r, t_max),
             (true, true, true) => self.traverse::<false, true, true, true>(&r, t_max),
         };
-        found.then(|| {
-            let slot = hit.slot as usize;
-            let (shape, prim) = self.ids[slot];
-            PreliminaryIntersection {
-                t: hit.t,
-                b1: hit.b1,
-                b2: hit.b2,
-                shape,
-                prim,
-                tri: self.geom[slot].p.map(Vec3::from),
-            }
-        })
+        found.then_some(hit)
     }
 
     /// Any hit with `0 < t < t_max` along `ray.o + t ray.d`.

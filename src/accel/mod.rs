@@ -86,7 +86,8 @@ impl Aggregate {
     /// Closest hit with `0 < t < t_max`, with its surface data.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceInteraction> {
-        let hit = self.bvh.intersect(ray, t_max)?;
+        let raw = self.bvh.intersect_raw(ray, t_max)?;
+        let hit = self.bvh.preliminary(&raw);
         Some(self.shapes[hit.shape as usize].compute_surface_interaction(ray, &hit))
     }
 

@@ -123,8 +123,8 @@ impl Builder<'_> {
         for (i, sd) in desc.shapes.iter().enumerate() {
             let path = format!("shapes[{i}]");
             let shape = self.shape(sd, &path)?;
-            let c = sd.common();
-            let emitter = match c.emitter {
+            let c = &sd.common;
+            let emitter = match &c.emitter {
                 Some(e) => Some(self.spectrum(
                     &e.radiance,
                     Role::Illuminant,
@@ -132,7 +132,7 @@ impl Builder<'_> {
                 )?),
                 None => None,
             };
-            let bsdf = match c.bsdf {
+            let bsdf = match &c.bsdf {
                 Some(r) => self.bsdf_ref(r, &format!("{path}.bsdf"))?,
                 // Mitsuba: black for emitters, diffuse 0.5 otherwise.
                 None if emitter.is_some() => *black.get_or_insert_with(|| {

@@ -57,28 +57,6 @@ pub enum ShapeKindDesc {
     Ply(MeshFileDesc),
 }
 
-impl ShapeDesc {
-    /// The common fields, borrowed.
-    pub fn common(&self) -> ShapeCommon<'_> {
-        let c = &self.common;
-        ShapeCommon {
-            to_world: &c.to_world,
-            flip_normals: c.flip_normals,
-            bsdf: c.bsdf.as_ref(),
-            emitter: c.emitter.as_ref(),
-        }
-    }
-}
-
-/// A borrowed view of [`ShapeCommonDesc`].
-#[derive(Clone, Copy, Debug)]
-pub struct ShapeCommon<'a> {
-    pub to_world: &'a [TransformOp],
-    pub flip_normals: bool,
-    pub bsdf: Option<&'a BsdfRef>,
-    pub emitter: Option<&'a AreaEmitterDesc>,
-}
-
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereDesc {
