@@ -9,8 +9,8 @@
 //! The normal is `normalize(to_world.normal(+z))` (inverse transpose); uv = `(r, φ/2π)`.
 
 use super::SurfaceInteraction;
-use super::{PositionSample, ShapeError};
-use crate::geometry::{Aabb, Transform, surface_epsilon};
+use super::{PositionSample, PreliminaryIntersection, Primitive, ShapeError, ShapeType};
+use crate::geometry::{Aabb, Ray, Transform, surface_epsilon};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -149,5 +149,36 @@ impl DiskFrame {
             uv,
             pdf: 1.0 / self.area(),
         }
+    }
+}
+
+impl ShapeType for Disk {
+    type Cache = DiskFrame;
+
+    fn prepare(&self) -> Result<(DiskFrame, f32, Aabb), ShapeError> {
+        let f = self.frame()?;
+        Ok((f, f.area(), f.bounds()))
+    }
+
+    fn primitive(&self, f: &DiskFrame, _i: usize) -> Option<Primitive> {
+        Some(Primitive::Disk {
+            center: f.center,
+            n: f.n,
+            radius2: f.radius * f.radius,
+        })
+    }
+
+    #[inline]
+    fn surface_interaction(
+        &self,
+        f: &DiskFrame,
+        ray: &Ray,
+        hit: &PreliminaryIntersection,
+    ) -> SurfaceInteraction {
+        f.interaction(self.flip_normals, ray.o, ray.d, hit.t)
+    }
+
+    fn sample_position(&self, f: &DiskFrame, u: Vec2) -> PositionSample {
+        f.sample_area(u, self.flip_normals)
     }
 }

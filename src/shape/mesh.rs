@@ -1,8 +1,10 @@
 //! Triangle meshes: plain flat arrays in world space (a triangle is `(mesh, index)`), Mitsuba's built-in
 //! `rectangle` and `cube`, and the area distribution used to sample them.
 
-use super::PositionSample;
-use crate::geometry::{Aabb, Transform};
+use super::{
+    PositionSample, PreliminaryIntersection, Primitive, ShapeError, ShapeType, SurfaceInteraction,
+};
+use crate::geometry::{Aabb, Ray, Transform};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -298,7 +300,7 @@ impl Mesh {
 
 /// Cumulative distribution of triangle areas, normalised (`cdf[0] = 0`, `cdf[n] = 1`).
 #[derive(Clone, Debug)]
-pub(crate) struct AreaCdf {
+pub struct AreaCdf {
     cdf: Vec<f32>,
     pub total: f64,
     pub inv_total: f32,
@@ -336,5 +338,47 @@ impl AreaCdf {
         let (lo, hi) = (self.cdf[i], self.cdf[i + 1]);
         let r = ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
         (i, if r.is_finite() { r } else { 0.0 })
+    }
+}
+
+impl ShapeType for Mesh {
+    type Cache = AreaCdf;
+
+    fn prepare(&self) -> Result<(AreaCdf, f32, Aabb), ShapeError> {
+        self.validate().map_err(ShapeError::InvalidMesh)?;
+        let cdf = AreaCdf::new(self);
+        if !cdf.total.is_finite() || cdf.total <= 0.0 {
+            return Err(ShapeError::InvalidMesh(
+                "zero or non-finite surface area (all triangles degenerate?)".into(),
+            ));
+        }
+        let area = cdf.total as f32;
+        Ok((cdf, area, self.bounds()))
+    }
+
+    fn primitive_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Triangle `i`; `None` when it is exactly degenerate (no ray can hit it).
+    #[inline]
+    fn primitive(&self, _: &AreaCdf, i: usize) -> Option<Primitive> {
+        let [p0, p1, p2] = self.triangle(i);
+        ((p1 - p0).cross(p2 - p0).length_squared() > 0.0)
+            .then_some(Primitive::Triangle([p0, p1, p2]))
+    }
+
+    #[inline]
+    fn surface_interaction(
+        &self,
+        _: &AreaCdf,
+        _ray: &Ray,
+        hit: &PreliminaryIntersection,
+    ) -> SurfaceInteraction {
+        super::triangle::interaction(self, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
+    }
+
+    fn sample_position(&self, cdf: &AreaCdf, u: Vec2) -> PositionSample {
+        self.sample_area(cdf, u)
     }
 }

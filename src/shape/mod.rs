@@ -147,20 +147,94 @@ impl fmt::Display for MeshError {
 
 impl std::error::Error for MeshError {}
 
-/// The geometry of one shape.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ShapeKind {
+/// What every shape type provides to [`Shape`]. `Cache` is what [`ShapeType::prepare`]
+/// precomputes once (a disk's world frame, a mesh's area CDF) and every query is handed back.
+pub trait ShapeType {
+    type Cache: Clone + std::fmt::Debug;
+
+    /// Validate the shape and precompute `(cache, surface area, bounds)`; never panics.
+    fn prepare(&self) -> Result<(Self::Cache, f32, Aabb), ShapeError>;
+
+    /// Number of primitive slots the aggregate asks for (triangles of a mesh; 1 by default).
+    fn primitive_count(&self) -> usize {
+        1
+    }
+
+    /// Primitive `i` for the aggregate to bound and intersect; `None` if no ray can hit it.
+    fn primitive(&self, cache: &Self::Cache, i: usize) -> Option<Primitive>;
+
+    /// The surface data of a hit (`shape`/`prim` ids are filled in by [`Shape`]).
+    fn surface_interaction(
+        &self,
+        cache: &Self::Cache,
+        ray: &Ray,
+        hit: &PreliminaryIntersection,
+    ) -> SurfaceInteraction;
+
+    /// A point uniformly distributed by area; `pdf` = 1 / area.
+    fn sample_position(&self, cache: &Self::Cache, u: Vec2) -> PositionSample;
+
+    /// A point as seen from `ref_p` with its solid-angle density; by default an area sample
+    /// converted to solid angle (Mitsuba's `Shape::sample_direction`).
+    fn sample_direction(
+        &self,
+        cache: &Self::Cache,
+        ref_p: Vec3,
+        u: Vec2,
+    ) -> Option<DirectionSample> {
+        area_to_direction(ref_p, self.sample_position(cache, u))
+    }
+
+    /// The density of [`ShapeType::sample_direction`] for the point `p` with normal `n`;
+    /// `area` is the shape's surface area.
+    fn pdf_direction(&self, _cache: &Self::Cache, area: f32, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
+        area_pdf_to_solid_angle(1.0 / area, ref_p, p, n)
+    }
+}
+
+/// Declares [`ShapeKind`], its private cache and [`Shape`]'s dispatch from one list of arms.
+macro_rules! shapes {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        /// The geometry of one shape.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum ShapeKind {
+            $($variant($ty)),*
+        }
+
+        /// Precomputed, immutable per-shape data for sampling and shading.
+        #[derive(Clone, Debug)]
+        enum ShapeCache {
+            $($variant(<$ty as ShapeType>::Cache)),*
+        }
+
+        impl ShapeKind {
+            fn prepare(&self) -> Result<(ShapeCache, f32, Aabb), ShapeError> {
+                match self {
+                    $(ShapeKind::$variant(s) => {
+                        let (c, area, bounds) = s.prepare()?;
+                        Ok((ShapeCache::$variant(c), area, bounds))
+                    })*
+                }
+            }
+        }
+
+        /// `$body` with `$s` the shape and `$c` its cache.
+        macro_rules! with_cache {
+            ($shape:expr, |$s:ident, $c:ident| $body:expr) => {
+                match (&$shape.kind, &$shape.cache) {
+                    $((ShapeKind::$variant($s), ShapeCache::$variant($c)) => $body,)*
+                    #[allow(unreachable_patterns)]
+                    _ => unreachable!("shape cache matches its kind by construction"),
+                }
+            };
+        }
+    };
+}
+
+shapes! {
     Sphere(Sphere),
     Disk(Disk),
     Mesh(Mesh),
-}
-
-/// Precomputed, immutable per-shape data for sampling and shading.
-#[derive(Clone, Debug)]
-enum ShapeCache {
-    Sphere,
-    Disk(disk::DiskFrame),
-    Mesh(mesh::AreaCdf),
 }
 
 /// A validated shape with its sampling data. Build with [`Shape::new`]; immutable afterwards.
@@ -175,27 +249,7 @@ pub struct Shape {
 impl Shape {
     /// Validate `kind` and precompute its sampling data (for a mesh: the area CDF, built once).
     pub fn new(kind: ShapeKind) -> Result<Shape, ShapeError> {
-        let (cache, area, bounds) = match &kind {
-            ShapeKind::Sphere(s) => {
-                s.validate()?;
-                (ShapeCache::Sphere, s.area(), s.bounds())
-            }
-            ShapeKind::Disk(d) => {
-                let f = d.frame()?;
-                (ShapeCache::Disk(f), f.area(), f.bounds())
-            }
-            ShapeKind::Mesh(m) => {
-                m.validate().map_err(ShapeError::InvalidMesh)?;
-                let cdf = mesh::AreaCdf::new(m);
-                if !cdf.total.is_finite() || cdf.total <= 0.0 {
-                    return Err(ShapeError::InvalidMesh(
-                        "zero or non-finite surface area (all triangles degenerate?)".into(),
-                    ));
-                }
-                let area = cdf.total as f32;
-                (ShapeCache::Mesh(cdf), area, m.bounds())
-            }
-        };
+        let (cache, area, bounds) = kind.prepare()?;
         Ok(Shape {
             kind,
             cache,
@@ -223,33 +277,14 @@ impl Shape {
 
     /// Number of primitive slots: triangles for a mesh, 1 otherwise.
     pub fn primitive_count(&self) -> usize {
-        match &self.kind {
-            ShapeKind::Mesh(m) => m.indices.len(),
-            _ => 1,
-        }
+        with_cache!(self, |s, _c| s.primitive_count())
     }
 
     /// Primitive `i` (< [`Shape::primitive_count`]) for the aggregate to bound and intersect;
     /// `None` for an exactly degenerate triangle, which no ray can hit.
     #[inline]
     pub fn primitive(&self, i: usize) -> Option<Primitive> {
-        match (&self.kind, &self.cache) {
-            (ShapeKind::Sphere(s), _) => Some(Primitive::Sphere {
-                center: s.center,
-                radius: s.radius,
-            }),
-            (ShapeKind::Disk(_), ShapeCache::Disk(f)) => Some(Primitive::Disk {
-                center: f.center,
-                n: f.n,
-                radius2: f.radius * f.radius,
-            }),
-            (ShapeKind::Mesh(m), _) => {
-                let [p0, p1, p2] = m.triangle(i);
-                ((p1 - p0).cross(p2 - p0).length_squared() > 0.0)
-                    .then_some(Primitive::Triangle([p0, p1, p2]))
-            }
-            _ => unreachable!("shape cache matches its kind by construction"),
-        }
+        with_cache!(self, |s, c| s.primitive(c, i))
     }
 
     /// The surface data of the hit `hit` of `ray` on this shape (Mitsuba's
@@ -260,16 +295,7 @@ impl Shape {
         ray: &Ray,
         hit: &PreliminaryIntersection,
     ) -> SurfaceInteraction {
-        let mut it = match (&self.kind, &self.cache) {
-            (ShapeKind::Mesh(m), _) => {
-                triangle::interaction(m, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
-            }
-            (ShapeKind::Sphere(s), _) => s.interaction(ray.o, ray.d, hit.t),
-            (ShapeKind::Disk(d), ShapeCache::Disk(f)) => {
-                f.interaction(d.flip_normals, ray.o, ray.d, hit.t)
-            }
-            _ => unreachable!("shape cache matches its kind by construction"),
-        };
+        let mut it = with_cache!(self, |s, c| s.surface_interaction(c, ray, hit));
         it.shape = hit.shape;
         it.prim = hit.prim;
         it
@@ -288,32 +314,22 @@ impl Shape {
 
     /// A point uniformly distributed by area; `pdf` = 1 / area.
     pub fn sample_area(&self, u: Vec2) -> PositionSample {
-        match (&self.kind, &self.cache) {
-            (ShapeKind::Sphere(s), _) => s.sample_area(u),
-            (ShapeKind::Disk(d), ShapeCache::Disk(f)) => f.sample_area(u, d.flip_normals),
-            (ShapeKind::Mesh(m), ShapeCache::Mesh(cdf)) => m.sample_area(cdf, u),
-            _ => unreachable!("shape cache matches its kind by construction"),
-        }
+        with_cache!(self, |s, c| s.sample_position(c, u))
     }
 
     /// A point on the shape as seen from `ref_p`, with its solid-angle density. `None` when the
     /// density is zero or undefined (`ref_p` on the sampled point, or the point seen edge-on).
     /// `time` is the path's time (static shapes ignore it).
     pub fn sample_direction(&self, ref_p: Vec3, _time: f32, u: Vec2) -> Option<DirectionSample> {
-        if let ShapeKind::Sphere(s) = &self.kind {
-            return s.sample_direction(ref_p, u);
-        }
-        let ps = self.sample_area(u);
-        area_to_direction(ref_p, ps)
+        with_cache!(self, |s, c| ShapeType::sample_direction(s, c, ref_p, u))
     }
 
     /// The solid-angle density [`Shape::sample_direction`] has for returning the point `p` with
     /// normal `n` (as seen from `ref_p`).
     pub fn pdf_direction(&self, ref_p: Vec3, _time: f32, p: Vec3, n: Vec3) -> f32 {
-        if let ShapeKind::Sphere(s) = &self.kind {
-            return s.pdf_direction(ref_p, p, n);
-        }
-        area_pdf_to_solid_angle(1.0 / self.area, ref_p, p, n)
+        with_cache!(self, |s, c| ShapeType::pdf_direction(
+            s, c, self.area, ref_p, p, n
+        ))
     }
 }
 

@@ -8,8 +8,10 @@
 //! | `flip_normals` | bool | false | |
 
 use super::SurfaceInteraction;
-use super::{DirectionSample, PositionSample, ShapeError};
-use crate::geometry::{Aabb, Frame, RAY_EPSILON, surface_epsilon};
+use super::{
+    DirectionSample, PositionSample, PreliminaryIntersection, Primitive, ShapeError, ShapeType,
+};
+use crate::geometry::{Aabb, Frame, RAY_EPSILON, Ray, surface_epsilon};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -146,7 +148,7 @@ impl Sphere {
 
     /// Outside: uniform in the cone of directions the sphere subtends (its visible cap);
     /// inside: uniform by area, converted to solid angle.
-    pub(crate) fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+    pub(crate) fn sample_cone(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
         let dc_v = self.center - ref_p;
         let dc2 = dc_v.length_squared();
         if !self.is_outside(dc2) {
@@ -198,7 +200,7 @@ impl Sphere {
         })
     }
 
-    pub(crate) fn pdf_direction(&self, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
+    pub(crate) fn pdf_cone(&self, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
         let dc2 = (self.center - ref_p).length_squared();
         if self.is_outside(dc2) {
             let sin2_max = self.radius * self.radius / dc2;
@@ -216,4 +218,43 @@ impl Sphere {
 #[inline]
 fn cone_pdf(sin2_max: f32, cos_max: f32) -> f32 {
     (1.0 + cos_max) / (2.0 * PI * sin2_max)
+}
+
+impl ShapeType for Sphere {
+    type Cache = ();
+
+    fn prepare(&self) -> Result<((), f32, Aabb), ShapeError> {
+        self.validate()?;
+        Ok(((), self.area(), self.bounds()))
+    }
+
+    fn primitive(&self, _: &(), _i: usize) -> Option<Primitive> {
+        Some(Primitive::Sphere {
+            center: self.center,
+            radius: self.radius,
+        })
+    }
+
+    #[inline]
+    fn surface_interaction(
+        &self,
+        _: &(),
+        ray: &Ray,
+        hit: &PreliminaryIntersection,
+    ) -> SurfaceInteraction {
+        self.interaction(ray.o, ray.d, hit.t)
+    }
+
+    fn sample_position(&self, _: &(), u: Vec2) -> PositionSample {
+        self.sample_area(u)
+    }
+
+    /// Seen from outside, the visible cone is sampled (Mitsuba's `sphere`).
+    fn sample_direction(&self, _: &(), ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+        self.sample_cone(ref_p, u)
+    }
+
+    fn pdf_direction(&self, _: &(), _area: f32, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
+        self.pdf_cone(ref_p, p, n)
+    }
 }
