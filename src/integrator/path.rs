@@ -9,7 +9,7 @@
 //!
 //! Sample dimensions are drawn in the order [`crate::sampling`] documents: per vertex the light
 //! choice and light point (NEE, when used), the BSDF lobe and direction, then Russian roulette.
-//! They are drawn only when they apply, so a vertex consumes 3, 6 or 7 dimensions; a sampler that
+//! They are drawn only when they apply, so a vertex consumes 3, 4, 6 or 7 dimensions; a sampler that
 //! stratifies per bounce would pad each vertex to a fixed 7.
 //!
 //! `strategy` selects the estimators for stability studies: `mis` (default), `bsdf` (no NEE;
