@@ -4,6 +4,7 @@
 //! over paths, wavelengths and time, and truncated without bias by Russian roulette.
 
 pub mod accel;
+pub mod anim;
 pub mod bsdf;
 pub mod camera;
 pub mod compare;

@@ -5,7 +5,7 @@
 //! | rank | modules | |
 //! |---|---|---|
 //! | 0 | `geometry`, `sampling` | vectors, frames, rays; random numbers, warps, statistics |
-//! | 1 | `spectrum`, `shape`, `camera` | spectra; shapes and their hits; the camera sample |
+//! | 1 | `anim`, `spectrum`, `shape`, `camera` | keyframed transforms; spectra; shapes and their hits; the camera sample |
 //! | 2 | `bsdf`, `film`, `accel` | scattering; the film; the aggregate over shapes |
 //! | 3 | `light`, `compare` | emitters (sampled through the aggregate); image statistics |
 //! | 4 | `scene` | the world and its description |
@@ -20,6 +20,7 @@ use std::path::Path;
 const LAYERS: &[(&str, u32)] = &[
     ("geometry", 0),
     ("sampling", 0),
+    ("anim", 1),
     ("spectrum", 1),
     ("shape", 1),
     ("camera", 1),
