@@ -259,3 +259,20 @@ fn unwritable_output_keeps_previous_file() {
     assert_eq!(r.code, Some(2), "{}", r.stderr);
     assert!(dir.join("taken.exr").is_dir());
 }
+
+#[test]
+fn shutter_closing_before_it_opens() {
+    let json = GOOD.replace(
+        r#""film": { "width": 8"#,
+        r#""shutter_open": 1.5, "shutter_close": 0.5, "film": { "width": 8"#,
+    );
+    expect_scene_error(
+        "shutter",
+        &json,
+        &[
+            "bad.json",
+            "sensor.shutter_close",
+            "must be >= shutter_open (1.5), got 0.5",
+        ],
+    );
+}

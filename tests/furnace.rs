@@ -65,3 +65,52 @@ fn dispersive_dielectric_sphere_vanishes() {
 fn perfect_mirror_sphere_vanishes() {
     check("mirror", r#"{ "type": "conductor", "material": "none" }"#);
 }
+
+/// An open shutter makes every camera sample draw a time; in a static scene that changes
+/// nothing but the random numbers, so the furnace still vanishes.
+#[test]
+fn an_open_shutter_in_a_static_scene_changes_nothing() {
+    let job = load_json(
+        r#"{
+        "integrator": { "type": "path", "max_depth": -1 },
+        "sensor": { "type": "perspective", "fov": 30, "shutter_open": 0.25, "shutter_close": 0.75,
+            "to_world": [{ "look_at": { "origin": [0, 0, 4], "target": [0, 0, 0], "up": [0, 1, 0] } }],
+            "film": { "width": 24, "height": 24 } },
+        "shapes": [{ "type": "sphere", "radius": 1, "bsdf": { "type": "diffuse", "reflectance": 1 } }],
+        "emitters": [{ "type": "constant", "radiance": { "type": "spectrum", "value": 1 } }]
+    }"#,
+    );
+    assert_eq!(
+        (
+            job.scene.camera.shutter_open,
+            job.scene.camera.shutter_close
+        ),
+        (0.25, 0.75)
+    );
+    let out = render_spp(&job, 64, 3);
+    let rgb = out.film.rgb();
+    let var = out.film.variance_of_mean();
+    for k in 0..3 {
+        let n = rgb[k].len() as f64;
+        let mean: f64 = rgb[k].iter().map(|v| *v as f64).sum::<f64>() / n;
+        let se = (var[k].iter().map(|v| *v as f64).sum::<f64>()).sqrt() / n;
+        let z = (mean - UNIT_RGB[k]) / se.max(1e-12);
+        assert!(
+            z.abs() < 5.0 && (mean / UNIT_RGB[k] - 1.0).abs() < 0.01,
+            "channel {k} mean {mean} vs {} (z = {z:.2})",
+            UNIT_RGB[k]
+        );
+    }
+    // And the time is drawn: the image differs from the closed-shutter render of the same seed.
+    let closed = load_json(
+        &r#"{
+        "integrator": { "type": "path", "max_depth": -1 },
+        "sensor": { "type": "perspective", "fov": 30,
+            "to_world": [{ "look_at": { "origin": [0, 0, 4], "target": [0, 0, 0], "up": [0, 1, 0] } }],
+            "film": { "width": 24, "height": 24 } },
+        "shapes": [{ "type": "sphere", "radius": 1, "bsdf": { "type": "diffuse", "reflectance": 1 } }],
+        "emitters": [{ "type": "constant", "radiance": { "type": "spectrum", "value": 1 } }]
+    }"#,
+    );
+    assert_ne!(render_spp(&closed, 64, 3).film.rgb()[0], rgb[0]);
+}

@@ -264,6 +264,9 @@ class Converter:
         d["to_world"] = tw
         d["near_clip"] = float(v["near_clip"])
         d["far_clip"] = float(v["far_clip"])
+        # Mitsuba's sensor has the same box shutter; with nothing animated it changes nothing.
+        d["shutter_open"] = float(v["shutter_open"])
+        d["shutter_close"] = float(v["shutter_close"])
         if v["type"] == "thinlens":
             d["aperture_radius"] = float(v["aperture_radius"])
             d["focus_distance"] = float(v["focus_distance"])

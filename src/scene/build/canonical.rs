@@ -89,6 +89,8 @@ impl Builder<'_> {
             far_clip: cam.far_clip,
             aperture_radius: thin.then_some(cam.aperture_radius),
             focus_distance: thin.then_some(cam.focus_distance),
+            shutter_open: cam.shutter_open,
+            shutter_close: cam.shutter_close,
             film: p.film.clone(),
             sampler: p.sampler.clone(),
         };

@@ -55,7 +55,12 @@ impl Builder<'_> {
                 self.positive(p.focus_distance.unwrap_or(far), "sensor.focus_distance")?,
             ),
         };
-        Ok(Camera::new(
+        let open = self.finite(p.shutter_open, "sensor.shutter_open")?;
+        let close = self.finite(p.shutter_close, "sensor.shutter_close")?;
+        self.check(close >= open, "sensor.shutter_close", || {
+            format!("must be >= shutter_open ({open}), got {close}")
+        })?;
+        let mut camera = Camera::new(
             to_world,
             film.width,
             film.height,
@@ -64,7 +69,10 @@ impl Builder<'_> {
             far,
             aperture,
             focus,
-        ))
+        );
+        camera.shutter_open = open;
+        camera.shutter_close = close;
+        Ok(camera)
     }
 
     /// The field of view in degrees and the axis it spans: `fov` along `fov_axis`, or the

@@ -48,6 +48,11 @@ pub struct PerspectiveDesc {
     pub aperture_radius: Option<f32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub focus_distance: Option<f32>,
+    /// The box shutter's interval in scene time (Mitsuba's names); equal = no time sampling.
+    #[serde(default)]
+    pub shutter_open: f32,
+    #[serde(default)]
+    pub shutter_close: f32,
     #[serde(default)]
     pub film: FilmDesc,
     #[serde(default)]
