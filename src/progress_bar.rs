@@ -3,12 +3,9 @@
 use neumann::render::{Progress, ProgressUnit};
 use std::sync::OnceLock;
 
-/// A progress bar created when the render starts.
+/// A progress bar created when the render starts, with whether it counts tiles.
 #[derive(Default)]
-pub struct Bar {
-    bar: OnceLock<indicatif::ProgressBar>,
-    per_tile: std::sync::atomic::AtomicBool,
-}
+pub struct Bar(OnceLock<(indicatif::ProgressBar, bool)>);
 
 impl Progress for Bar {
     fn start(&self, total: u64, unit: ProgressUnit) {
@@ -22,30 +19,26 @@ impl Progress for Bar {
         ))
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
         b.set_style(style);
-        self.per_tile.store(
-            unit == ProgressUnit::Tiles,
-            std::sync::atomic::Ordering::Relaxed,
-        );
-        let _ = self.bar.set(b);
+        let _ = self.0.set((b, unit == ProgressUnit::Tiles));
     }
 
     fn tile_done(&self, rays_per_second: f64) {
-        if let Some(b) = self.bar.get() {
+        if let Some((b, per_tile)) = self.0.get() {
             b.set_message(format!("{:.2} Mrays/s", rays_per_second / 1e6));
-            if self.per_tile.load(std::sync::atomic::Ordering::Relaxed) {
+            if *per_tile {
                 b.inc(1);
             }
         }
     }
 
     fn set_position(&self, pos: u64) {
-        if let Some(b) = self.bar.get() {
+        if let Some((b, _)) = self.0.get() {
             b.set_position(pos);
         }
     }
 
     fn finish(&self) {
-        if let Some(b) = self.bar.get() {
+        if let Some((b, _)) = self.0.get() {
             b.finish();
         }
     }
