@@ -90,6 +90,10 @@ enum Command {
         /// The canonical description (the only output for now).
         #[arg(long, required = true)]
         canonical: bool,
+        /// The static scene at this scene time: every keyed `to_world` interpolated, the
+        /// shutter closed there (what the Mitsuba reference tool renders for one instant).
+        #[arg(long, value_name = "TIME", value_parser = finite_f32)]
+        at_time: Option<f32>,
     },
     /// Print the built-in named spectra: conductor presets (η, k) and Sellmeier glasses.
     Spectra {
@@ -127,7 +131,7 @@ fn main() -> ExitCode {
                         code: 1,
                     })
                 }),
-            Some(Command::Scene { scene, .. }) => print_canonical(&scene),
+            Some(Command::Scene { scene, at_time, .. }) => print_canonical(&scene, at_time),
             Some(Command::Spectra { json }) => print_spectra(json),
             Some(Command::Validate(args)) => app::validate::run(&args)
                 .map_err(Failure::user)
@@ -304,9 +308,9 @@ fn check_output_dir(p: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-fn print_canonical(scene: &Path) -> Result<(), Failure> {
+fn print_canonical(scene: &Path, at_time: Option<f32>) -> Result<(), Failure> {
     use std::io::Write;
-    let desc = neumann::render::canonical_file(scene).map_err(Failure::user)?;
+    let desc = neumann::render::canonical_file(scene, at_time).map_err(Failure::user)?;
     let json = serde_json::to_string_pretty(&desc).expect("a description serialises");
     writeln!(std::io::stdout(), "{json}").map_err(|e| Failure::user(format!("stdout: {e}")))
 }
@@ -357,4 +361,13 @@ fn print_spectra(json: bool) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// A finite number (clap value parser: `--at-time nan` is refused with exit 2).
+fn finite_f32(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("must be a finite number, got {v}")),
+        Err(e) => Err(e.to_string()),
+    }
 }

@@ -5,13 +5,14 @@
 //! | rank | modules | |
 //! |---|---|---|
 //! | 0 | `geometry`, `sampling` | vectors, frames, rays; random numbers, warps, statistics |
-//! | 1 | `anim`, `spectrum`, `shape`, `camera` | keyframed transforms; spectra; shapes and their hits; the camera sample |
-//! | 2 | `bsdf`, `film`, `accel` | scattering; the film; the aggregate over shapes |
-//! | 3 | `light`, `compare` | emitters (sampled through the aggregate); image statistics |
-//! | 4 | `scene` | the world and its description |
-//! | 5 | `integrator` | estimators over a scene |
-//! | 6 | `render` | settings, the render loop |
-//! | 7 | `validation` | scenes rendered and compared with Mitsuba |
+//! | 1 | `anim` | keyframed transforms (what moving shapes, lights and cameras read) |
+//! | 2 | `spectrum`, `shape`, `camera` | spectra; shapes and their hits; the camera sample |
+//! | 3 | `bsdf`, `film`, `accel` | scattering; the film; the aggregate over shapes |
+//! | 4 | `light`, `compare` | emitters (sampled through the aggregate); image statistics |
+//! | 5 | `scene` | the world and its description |
+//! | 6 | `integrator` | estimators over a scene |
+//! | 7 | `render` | settings, the render loop |
+//! | 8 | `validation` | scenes rendered and compared with Mitsuba |
 
 mod common;
 use std::collections::BTreeMap;
@@ -21,18 +22,18 @@ const LAYERS: &[(&str, u32)] = &[
     ("geometry", 0),
     ("sampling", 0),
     ("anim", 1),
-    ("spectrum", 1),
-    ("shape", 1),
-    ("camera", 1),
-    ("bsdf", 2),
-    ("film", 2),
-    ("accel", 2),
-    ("light", 3),
-    ("compare", 3),
-    ("scene", 4),
-    ("integrator", 5),
-    ("render", 6),
-    ("validation", 7),
+    ("spectrum", 2),
+    ("shape", 2),
+    ("camera", 2),
+    ("bsdf", 3),
+    ("film", 3),
+    ("accel", 3),
+    ("light", 4),
+    ("compare", 4),
+    ("scene", 5),
+    ("integrator", 6),
+    ("render", 7),
+    ("validation", 8),
 ];
 
 /// Every `crate::<module>` named in the code (not the comments) of the files under `dir`.

@@ -72,7 +72,8 @@ fn canonical_descriptions_render_identically() {
     // The canonical form states every default, preset and transform explicitly: read back as a
     // scene, it is the same scene, down to the last bit of a render.
     for path in scene_files() {
-        let canonical = neumann::render::canonical_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let canonical =
+            neumann::render::canonical_file(&path, None).unwrap_or_else(|e| panic!("{e}"));
         let json = serde_json::to_string(&canonical).unwrap();
         let mut original = load(&path);
         let mut again = load_json(&json);

@@ -486,7 +486,7 @@ fn sah_cost(node: &Node, bounds: Aabb, ct: f32) -> f32 {
 
 /// The BVH's primitive records, in shape order: what each shape hands over
 /// ([`Shape::primitive`]: one per non-degenerate triangle, sphere, disk), packed.
-fn gather_prims(shapes: &[Shape]) -> Vec<Prim> {
+fn gather_prims(shapes: &[(u32, &Shape)]) -> Vec<Prim> {
     let pack = |shape: u32, index: u32, p: Primitive| match p {
         Primitive::Triangle([p0, p1, p2]) => Prim {
             a: p0.to_array(),
@@ -514,8 +514,7 @@ fn gather_prims(shapes: &[Shape]) -> Vec<Prim> {
         },
     };
     let mut prims = Vec::new();
-    for (si, s) in shapes.iter().enumerate() {
-        let shape = si as u32;
+    for &(shape, s) in shapes {
         let n = s.primitive_count();
         let get = |i: usize| s.primitive(i).map(|p| pack(shape, i as u32, p));
         if n > 1 << 16 {
@@ -665,6 +664,14 @@ impl Bvh {
     }
 
     pub fn build_with(shapes: &[Shape], bp: &BuildParams) -> Bvh {
+        let all: Vec<(u32, &Shape)> = (0..).zip(shapes).collect();
+        Self::build_indexed(&all, bp)
+    }
+
+    /// Build over the primitives of the given shapes, each with its id (what hits report as
+    /// [`PreliminaryIntersection::shape`]). Primitives are taken as the shapes give them: in
+    /// world space, or in object space for an animated shape.
+    pub fn build_indexed(shapes: &[(u32, &Shape)], bp: &BuildParams) -> Bvh {
         let bp = BuildParams {
             max_leaf: bp.max_leaf.clamp(1, MAX_LEAF),
             ..*bp

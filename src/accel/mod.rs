@@ -39,35 +39,47 @@
 //! The 8-wide collapse was chosen by measurement over binary (64-byte sibling pairs, i.e. two
 //! 32-byte nodes per cache line), 4- and 16-wide layouts; see [`bvh`].
 //!
-//! # Motion blur (next issue; not implemented)
-//! Shapes will get keyframed `to_world` over the shutter, read through one interpolation
-//! helper at `ray.time`. The plan is a **two-level structure that static scenes never enter**:
-//! * Static shapes stay exactly as now, in world space in the main BVH (no time in the node
-//!   format, no per-ray branch on time).
-//! * Each animated shape gets its own BVH built once in **object space** (the same builder and
-//!   node format), and becomes one primitive of kind `INSTANCE` in the main BVH, whose box is
-//!   the object box swept over the shutter: the union of the object box transformed at each
-//!   keyframe, padded for rotation between keys (bound the arc of each corner, or sub-sample the
-//!   interval as pbrt's `AnimatedTransform::MotionBounds`), so traversal stays conservative.
-//! * Hitting an `INSTANCE` leaf interpolates the transform at `ray.time`, moves the ray to
-//!   object space, traverses the object BVH, and maps the hit back (normals with the inverse
-//!   transpose of the interpolated matrix). The kind test already sits in the leaf loop's cold
-//!   path next to spheres and disks, so the static fast path is unchanged.
-//! * Deforming meshes (per-vertex keyframes) would instead store per-node boxes at K time
-//!   samples and lerp them at `ray.time` (Psychopath's scheme) in a separate BVH type.
-//! * Emitter sampling of moving shapes takes the time as an extra argument; `Shape::sample_*`
-//!   will gain a `time` parameter only for the animated variant.
+//! # Motion blur: two levels, entered only by animated shapes
+//! A shape with a keyed `to_world` ([`Shape::animated`]) keeps its geometry in object space.
+//! * Static shapes stay exactly as before, in world space in the world BVH (no time in the
+//!   node format, no per-ray branch on time): a scene without animated shapes runs the same
+//!   code as before motion blur existed, behind one predictable `instances.is_empty()` test.
+//! * Each animated shape is an **instance**: its own BVH, built once in object space by the
+//!   same builder, and a world box swept over all times ([`crate::anim::AnimatedTransform::
+//!   motion_bounds`], conservative between keys for rotation).
+//! * A ray tests each instance's swept box; on a hit it interpolates the transform at
+//!   `ray.time`, moves to object space (an affine map keeps `t`), traverses the object BVH
+//!   with the closest `t` so far, and the shape maps the hit back to world space
+//!   ([`Shape::compute_surface_interaction`]).
+//! * The instances form a list, not a tree: the scenes this renderer is for move a few
+//!   objects, and a list costs one box test each. A scene with many moving objects would want
+//!   the instances as primitives of the world BVH (an `INSTANCE` leaf kind in the cold path
+//!   next to spheres and disks), which the builder's indexed entry point already allows.
+//! * Deforming meshes (per-vertex keyframes) would store per-node boxes at K time samples and
+//!   lerp them at `ray.time` (Psychopath's scheme) in a separate BVH type; not needed yet.
 
 pub mod bvh;
 
 pub use bvh::{BuildParams, Bvh, BvhStats};
 
-use crate::geometry::{Aabb, Ray};
-use crate::shape::{PreliminaryIntersection, Shape, SurfaceInteraction};
+use crate::anim::AnimatedTransform;
+use crate::geometry::{Aabb, Ray, Vec3, gamma};
+use crate::shape::{PreliminaryIntersection, Shape, SurfaceInteraction, to_object_ray};
 
 /// The immutable, traceable geometry of a scene: its shapes and their BVH. `Sync`.
 pub struct Aggregate {
     shapes: Vec<Shape>,
+    /// The static shapes, in world space.
+    bvh: Bvh,
+    /// The animated shapes (see *Motion blur* above).
+    instances: Vec<Instance>,
+    bounds: Aabb,
+}
+
+/// An animated shape: its object-space BVH and its world bounds over all times.
+struct Instance {
+    shape: u32,
+    bounds: Aabb,
     bvh: Bvh,
 }
 
@@ -79,28 +91,92 @@ impl Aggregate {
 
     /// [`Aggregate::new`] with explicit BVH build settings (for tuning and benchmarks).
     pub fn with_params(shapes: Vec<Shape>, params: &BuildParams) -> Aggregate {
-        let bvh = Bvh::build_with(&shapes, params);
-        Aggregate { shapes, bvh }
+        type Indexed<'a> = Vec<(u32, &'a Shape)>;
+        let (moving, fixed): (Indexed, Indexed) =
+            (0..).zip(&shapes).partition(|(_, s)| s.motion().is_some());
+        let bvh = Bvh::build_indexed(&fixed, params);
+        let instances: Vec<Instance> = moving
+            .iter()
+            .map(|&(i, s)| Instance {
+                shape: i,
+                bounds: s.bounds(),
+                bvh: Bvh::build_indexed(&[(i, s)], params),
+            })
+            .collect();
+        let bounds = instances
+            .iter()
+            .fold(bvh.bounds(), |b, inst| b.union(inst.bounds));
+        Aggregate {
+            shapes,
+            bvh,
+            instances,
+            bounds,
+        }
     }
 
     /// Closest hit with `0 < t < t_max`, with its surface data.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceInteraction> {
-        let raw = self.bvh.intersect_raw(ray, t_max)?;
-        let hit = self.bvh.preliminary(&raw);
+        let hit = if self.instances.is_empty() {
+            let raw = self.bvh.intersect_raw(ray, t_max)?;
+            self.bvh.preliminary(&raw)
+        } else {
+            self.intersect_with_instances(ray, t_max)?
+        };
         Some(self.shapes[hit.shape as usize].compute_surface_interaction(ray, &hit))
     }
 
-    /// Closest hit with `0 < t < t_max`, without surface data.
+    /// Closest hit with `0 < t < t_max`, without surface data. For an animated shape the hit's
+    /// barycentrics and `tri` are in its object space at `ray.time`.
     #[inline]
     pub fn intersect_preliminary(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
-        self.bvh.intersect(ray, t_max)
+        if self.instances.is_empty() {
+            self.bvh.intersect(ray, t_max)
+        } else {
+            self.intersect_with_instances(ray, t_max)
+        }
     }
 
     /// Whether anything is hit with `0 < t < t_max` (any hit, early exit).
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.bvh.occluded(ray, t_max)
+        if self.bvh.occluded(ray, t_max) {
+            return true;
+        }
+        if self.instances.is_empty() {
+            return false;
+        }
+        let inv_d = safe_recip(ray.d);
+        self.instances.iter().any(|inst| {
+            hits_box(&inst.bounds, ray.o, inv_d, t_max) && {
+                let local = to_object_ray(&self.motion_of(inst).at_or_nearest(ray.time), ray);
+                inst.bvh.occluded(&local, t_max)
+            }
+        })
+    }
+
+    #[cold]
+    fn intersect_with_instances(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
+        let mut best = self.bvh.intersect(ray, t_max);
+        let mut closest = best.map_or(t_max, |h| h.t);
+        let inv_d = safe_recip(ray.d);
+        for inst in &self.instances {
+            if !hits_box(&inst.bounds, ray.o, inv_d, closest) {
+                continue;
+            }
+            let local = to_object_ray(&self.motion_of(inst).at_or_nearest(ray.time), ray);
+            if let Some(h) = inst.bvh.intersect(&local, closest) {
+                closest = h.t;
+                best = Some(h);
+            }
+        }
+        best
+    }
+
+    fn motion_of(&self, inst: &Instance) -> &AnimatedTransform {
+        self.shapes[inst.shape as usize]
+            .motion()
+            .expect("instances are the animated shapes")
     }
 
     #[inline]
@@ -112,14 +188,42 @@ impl Aggregate {
         &self.shapes
     }
 
-    /// Bounds of all shapes (empty for an empty scene).
+    /// Bounds of all shapes at all times (empty for an empty scene).
     pub fn bounds(&self) -> Aabb {
-        self.bvh.bounds()
+        self.bounds
     }
 
+    /// The world BVH of the static shapes.
     pub fn bvh(&self) -> &Bvh {
         &self.bvh
     }
+
+    /// Number of animated shapes (instances).
+    pub fn instance_count(&self) -> usize {
+        self.instances.len()
+    }
+}
+
+/// `1/d` with zero components as ±`f32::MAX`, so that `0 · inv` is 0, never NaN.
+#[inline]
+fn safe_recip(d: Vec3) -> Vec3 {
+    let inv = d.recip();
+    Vec3::select(
+        inv.is_finite_mask(),
+        inv,
+        Vec3::splat(f32::MAX).copysign(inv),
+    )
+}
+
+/// Whether the ray `o + t d` (`inv_d = 1/d`) meets `b` within `[0, t_max)`: the slab test with
+/// pbrt's robust far distance (× (1 + 2γ₃)), as the BVH's own.
+#[inline]
+fn hits_box(b: &Aabb, o: Vec3, inv_d: Vec3, t_max: f32) -> bool {
+    let t0 = (b.min - o) * inv_d;
+    let t1 = (b.max - o) * inv_d;
+    let tn = t0.min(t1).max_element().max(0.0);
+    let tf = t0.max(t1).min_element() * (1.0 + 2.0 * gamma(3));
+    tn <= tf.min(t_max)
 }
 
 #[cfg(test)]

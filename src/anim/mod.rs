@@ -15,7 +15,7 @@
 //! user adds a key in between. The arithmetic is in `f64`; the result is an `f32`
 //! [`Transform`] with its inverse.
 
-use crate::geometry::Transform;
+use crate::geometry::{Aabb, Transform, Vec3};
 use glam::{DMat3, DMat4, DQuat, DVec3, Mat4};
 
 /// A matrix split into translation, rotation and stretch: `M = T · R · S`.
@@ -115,6 +115,37 @@ pub enum AnimError {
         key - 1
     )]
     HalfTurn { key: usize, degrees: f64 },
+    #[error(
+        "keys[{key}].to_world: mirrors where keys[{}] does not (or the reverse); the scale would pass through zero between them",
+        key - 1
+    )]
+    MirrorFlip { key: usize },
+}
+
+impl AnimError {
+    /// The JSON path of the offending value relative to the `to_world` object
+    /// (`keys`, `keys[2].time`, `keys[2].to_world`).
+    pub fn location(&self) -> String {
+        match self {
+            AnimError::TooFewKeys(_) => "keys".into(),
+            AnimError::NonFiniteTime { key, .. } | AnimError::NotIncreasing { key, .. } => {
+                format!("keys[{key}].time")
+            }
+            AnimError::Singular { key }
+            | AnimError::HalfTurn { key, .. }
+            | AnimError::MirrorFlip { key } => format!("keys[{key}].to_world"),
+        }
+    }
+
+    /// The reason alone, without [`AnimError::location`].
+    pub fn reason(&self) -> String {
+        let full = self.to_string();
+        let prefix = format!("{}: ", self.location());
+        match full.strip_prefix(&prefix) {
+            Some(r) => r.to_string(),
+            None => full,
+        }
+    }
 }
 
 /// Relative rotations closer than this to a half turn are refused (about 0.06°): the direction
@@ -153,6 +184,11 @@ impl AnimatedTransform {
             }
             let d = Decomposed::new(m).ok_or(AnimError::Singular { key: k })?;
             if let Some(prev) = dec.last() {
+                // The stretches are lerped: of opposite handedness, they pass through a
+                // singular matrix between the keys.
+                if (prev.stretch.determinant() < 0.0) != (d.stretch.determinant() < 0.0) {
+                    return Err(AnimError::MirrorFlip { key: k });
+                }
                 // The angle between the two rotations: 2·acos(|q₀·q₁|).
                 let c = prev.rotation.dot(d.rotation).abs().min(1.0);
                 let angle = 2.0 * c.acos();
@@ -195,9 +231,130 @@ impl AnimatedTransform {
     }
 
     /// The transform at `time`, with its inverse. `None` only if the interpolated matrix is
-    /// singular (a stretch passing through zero between keys of opposite handedness).
+    /// too close to singular for `f32` (neighbouring keys have the same handedness, so their
+    /// lerped stretch is never exactly singular).
     pub fn at(&self, time: f32) -> Option<Transform> {
         Transform::new(self.decomposed_at(time).matrix().as_mat4())
+    }
+
+    /// [`AnimatedTransform::at`], falling back to the nearest key where the interpolation is
+    /// too close to singular for `f32`.
+    pub fn at_or_nearest(&self, time: f32) -> Transform {
+        self.at(time).unwrap_or_else(|| {
+            let t = time as f64;
+            let k = self
+                .times
+                .partition_point(|&k| k < t)
+                .min(self.keys.len() - 1);
+            let k = if k > 0 && (t - self.times[k - 1]) < (self.times[k] - t) {
+                k - 1
+            } else {
+                k
+            };
+            Transform::new(self.key_matrix(k)).unwrap_or_default()
+        })
+    }
+
+    /// The matrix of key `k` (as given, up to the rounding of the decomposition).
+    pub fn key_matrix(&self, k: usize) -> Mat4 {
+        self.keys[k].matrix().as_mat4()
+    }
+
+    pub fn key_count(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// A box containing `b` transformed at every time (pbrt-v4's `AnimatedTransform::
+    /// MotionBounds`, by a bound instead of its root finding). Over a sub-interval
+    /// `[u₀, u₁]` of a segment, a point `x` of the object moves to
+    /// `p(u) = T(u) + R(u)·S(u)·x`. Write `R(u) = R(u₀)·ΔR(u)` with `ΔR` a rotation by at
+    /// most `δ = θ·(u₁ − u₀)` (slerp turns at the constant rate θ, the angle between the
+    /// keys). Then `p(u) = L(u) + R(u₀)(ΔR(u) − I)·S(u)·x`, where `L(u) = T(u) + R(u₀)S(u)x`
+    /// is linear in `u` (so it lies between `L(u₀)` and `L(u₁)`) and the remainder has length
+    /// at most `2 sin(δ/2)·|S(u)x| ≤ δ·max(|S(u₀)x|, |S(u₁)x|)` (a norm of a lerp is convex).
+    /// Every point of the object is a convex combination of the box's corners, and so is its
+    /// image under each (affine) transform: the corners' boxes bound the object.
+    pub fn motion_bounds(&self, b: &Aabb) -> Aabb {
+        if b.is_empty() {
+            return *b;
+        }
+        let corners: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new(
+                    if i & 1 == 0 { b.min.x } else { b.max.x } as f64,
+                    if i & 2 == 0 { b.min.y } else { b.max.y } as f64,
+                    if i & 4 == 0 { b.min.z } else { b.max.z } as f64,
+                )
+            })
+            .collect();
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let mut grow = |p: DVec3, pad: f64| {
+            lo = lo.min(p - DVec3::splat(pad));
+            hi = hi.max(p + DVec3::splat(pad));
+        };
+        for pair in self.keys.windows(2) {
+            let (a, c) = (&pair[0], &pair[1]);
+            let cos = a.rotation.dot(c.rotation).abs().min(1.0);
+            let theta = 2.0 * cos.acos();
+            // Sub-intervals so that each turns by at most ~2°: the pad is then ≤ 3.5 % of the
+            // object's distance from its origin.
+            let n = ((theta / 2f64.to_radians()).ceil() as usize).max(1);
+            for j in 0..n {
+                let (u0, u1) = (j as f64 / n as f64, (j + 1) as f64 / n as f64);
+                let (k0, k1) = (a.lerp(c, u0), a.lerp(c, u1));
+                let r0 = DMat3::from_quat(k0.rotation);
+                let delta = theta / n as f64;
+                for &x in &corners {
+                    let (s0, s1) = (k0.stretch * x, k1.stretch * x);
+                    let pad = delta * s0.length().max(s1.length());
+                    grow(k0.translation + r0 * s0, pad);
+                    grow(k1.translation + r0 * s1, pad);
+                }
+            }
+        }
+        // Rounding of the f64 → f32 conversion: widen by a few ulps of the extent.
+        let lo32 = lo.as_vec3();
+        let hi32 = hi.as_vec3();
+        let eps =
+            (lo32.abs().max(hi32.abs()).max_element() * 4.0 * f32::EPSILON).max(f32::MIN_POSITIVE);
+        Aabb::new(lo32 - Vec3::splat(eps), hi32 + Vec3::splat(eps))
+    }
+}
+
+/// A transform that may move: one matrix (the static, zero-cost case) or keys.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Motion {
+    Static(Transform),
+    Animated(AnimatedTransform),
+}
+
+impl Default for Motion {
+    fn default() -> Self {
+        Motion::Static(Transform::IDENTITY)
+    }
+}
+
+impl Motion {
+    pub fn is_animated(&self) -> bool {
+        matches!(self, Motion::Animated(_))
+    }
+
+    /// The transform at `time`. An interpolation too close to singular for `f32` (see
+    /// [`AnimatedTransform::at`]) falls back to the nearest key's.
+    pub fn at(&self, time: f32) -> Transform {
+        match self {
+            Motion::Static(t) => *t,
+            Motion::Animated(a) => a.at_or_nearest(time),
+        }
+    }
+
+    /// A box containing `b` transformed at every time.
+    pub fn bounds(&self, b: &Aabb) -> Aabb {
+        match self {
+            Motion::Static(t) => t.bounds(b),
+            Motion::Animated(a) => a.motion_bounds(b),
+        }
     }
 }
 

@@ -1,5 +1,5 @@
 use super::*;
-use crate::geometry::Vec3;
+use crate::geometry::{Aabb, Transform, Vec3};
 use crate::sampling::Rng;
 use glam::{Mat4, Quat};
 
@@ -151,4 +151,90 @@ fn bad_keys_are_refused_naming_the_key() {
     let e = AnimatedTransform::new(&[(0.0, i), (1.0, half)]).unwrap_err();
     assert!(matches!(e, AnimError::HalfTurn { key: 1, .. }), "{e:?}");
     assert!(e.to_string().contains("add a key"), "{e}");
+}
+
+#[test]
+fn mirroring_between_keys_is_refused_and_errors_locate_themselves() {
+    let i = Mat4::IDENTITY;
+    let mirror = Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
+    let e = AnimatedTransform::new(&[(0.0, i), (1.0, mirror)]).unwrap_err();
+    assert_eq!(e, AnimError::MirrorFlip { key: 1 });
+    assert_eq!(e.location(), "keys[1].to_world");
+    assert!(e.reason().starts_with("mirrors"), "{}", e.reason());
+    // Both mirrored is a mirrored object that moves: fine.
+    let moved = Mat4::from_translation(Vec3::X) * mirror;
+    assert!(AnimatedTransform::new(&[(0.0, mirror), (1.0, moved)]).is_ok());
+    let e = AnimatedTransform::new(&[(0.0, i), (0.0, i)]).unwrap_err();
+    assert_eq!(e.location(), "keys[1].time");
+    assert!(
+        e.reason().starts_with("times must increase"),
+        "{}",
+        e.reason()
+    );
+    assert_eq!(AnimError::TooFewKeys(0).location(), "keys");
+}
+
+#[test]
+fn motion_bounds_contain_the_object_at_every_time() {
+    let mut rng = Rng::from_u64(21);
+    for case in 0..60 {
+        let n = 2 + case % 3;
+        let mut keys = Vec::new();
+        let mut m = random_trs(&mut rng);
+        for k in 0..n {
+            keys.push((k as f32 * 0.7, m));
+            // Next key: less than a half turn away.
+            let axis = Vec3::new(
+                rng.next_1d() - 0.5,
+                rng.next_1d() - 0.5,
+                rng.next_1d() + 0.1,
+            );
+            let turn = Mat4::from_axis_angle(axis.normalize(), rng.next_1d() * 2.8);
+            let shift = Mat4::from_translation(Vec3::splat(rng.next_1d() * 4.0 - 2.0));
+            m = shift * m * turn * Mat4::from_scale(Vec3::splat(0.5 + rng.next_1d()));
+        }
+        let anim = AnimatedTransform::new(&keys).unwrap();
+        let b = Aabb::new(Vec3::new(-1.0, -0.5, 0.2), Vec3::new(0.3, 2.0, 1.5));
+        let mb = anim.motion_bounds(&b);
+        let (t0, t1) = anim.time_range();
+        for j in 0..400 {
+            let t = t0 - 0.2 + (t1 - t0 + 0.4) * (j as f32 / 399.0);
+            let x =
+                b.min + (b.max - b.min) * Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d());
+            let p = anim.at(t).unwrap().point(x);
+            assert!(
+                p.cmpge(mb.min).all() && p.cmple(mb.max).all(),
+                "case {case}: {p} at t = {t} outside {mb:?}"
+            );
+        }
+        // Conservative, not absurd: no wider than the keys' boxes grown by the full radius.
+        let r = b.min.abs().max(b.max.abs()).length() * 3.0 * 2.0;
+        let loose = keys.iter().fold(Aabb::EMPTY, |acc, (_, m)| {
+            acc.union(Transform::new(*m).unwrap().bounds(&b))
+        });
+        assert!(mb.extent().max_element() <= loose.extent().max_element() + 2.0 * r);
+    }
+    // Translation only: exactly the union of the two keys' boxes (up to rounding).
+    let a = Mat4::IDENTITY;
+    let c = Mat4::from_translation(Vec3::new(3.0, 0.0, 0.0));
+    let anim = AnimatedTransform::new(&[(0.0, a), (1.0, c)]).unwrap();
+    let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+    let mb = anim.motion_bounds(&b);
+    assert!((mb.min - Vec3::ZERO).abs().max_element() < 1e-5);
+    assert!((mb.max - Vec3::new(4.0, 1.0, 1.0)).abs().max_element() < 1e-5);
+}
+
+#[test]
+fn motion_is_static_or_keyed() {
+    let t = Transform::new(Mat4::from_translation(Vec3::Y)).unwrap();
+    let s = Motion::Static(t);
+    assert!(!s.is_animated());
+    assert_eq!(s.at(123.0), t);
+    let a = Motion::Animated(AnimatedTransform::new(&[(0.0, Mat4::IDENTITY), (2.0, t.m)]).unwrap());
+    assert!(a.is_animated());
+    assert!(close(
+        &a.at(1.0).m,
+        &Mat4::from_translation(Vec3::Y * 0.5),
+        1e-6
+    ));
 }

@@ -8,7 +8,8 @@
 //! Camera-local axes: +x = left, +y = up, +z = forward (Mitsuba's `look_at`); row 0 is the top of
 //! the image and the image is not mirrored. Rays start on the near plane.
 
-use crate::geometry::{Ray, Transform, UVec2, Vec2, Vec3};
+use crate::anim::Motion;
+use crate::geometry::{Ray, UVec2, Vec2, Vec3};
 use crate::sampling::{Sampler, warp};
 use serde::{Deserialize, Serialize};
 
@@ -76,7 +77,8 @@ pub fn focal_length_to_diagonal_fov(focal_mm: f32) -> f32 {
 
 #[derive(Clone, Debug)]
 pub struct Camera {
-    pub to_world: Transform,
+    /// Camera to world: static, or keyed (read at each sample's time).
+    pub to_world: Motion,
     pub width: u32,
     pub height: u32,
     /// tan(fov_x / 2)
@@ -95,7 +97,7 @@ pub struct Camera {
 impl Camera {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        to_world: Transform,
+        to_world: Motion,
         width: u32,
         height: u32,
         fov_x_rad: f32,
@@ -181,10 +183,9 @@ impl Camera {
         let d_local = d_local.normalize();
         // Start at the near plane, end at the far plane (depth measured along +z).
         let inv_z = 1.0 / d_local.z;
-        let o = self
-            .to_world
-            .point(o_local + d_local * (self.near_clip * inv_z));
-        let d = self.to_world.vector(d_local).normalize();
+        let to_world = self.to_world.at(cs.time);
+        let o = to_world.point(o_local + d_local * (self.near_clip * inv_z));
+        let d = to_world.vector(d_local).normalize();
         let t_max = (self.far_clip - self.near_clip) * inv_z;
         (
             Ray {
@@ -225,8 +226,18 @@ mod tests {
     #[test]
     fn orientation_is_not_mirrored() {
         // Looking down −z from +z with up +y: world +x must appear on the right, +y at the top.
-        let t = Transform::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).unwrap();
-        let cam = Camera::new(t, 64, 64, 40f32.to_radians(), 0.01, 1e4, 0.0, 0.0);
+        let t = crate::geometry::Transform::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y)
+            .unwrap();
+        let cam = Camera::new(
+            Motion::Static(t),
+            64,
+            64,
+            40f32.to_radians(),
+            0.01,
+            1e4,
+            0.0,
+            0.0,
+        );
         let (r, _) = cam.generate_ray(&at(Vec2::new(63.5, 32.0), Vec2::ZERO));
         assert!(r.d.x > 0.0, "right column must look towards +x: {:?}", r.d);
         let (r, _) = cam.generate_ray(&at(Vec2::new(32.0, 0.5), Vec2::ZERO));
@@ -254,8 +265,8 @@ mod tests {
 
     #[test]
     fn camera_sample_draws_lens_and_time_only_when_needed() {
-        let t = Transform::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y).unwrap();
-        let pinhole = Camera::new(t, 8, 8, 0.5, 0.01, 1e4, 0.0, 0.0);
+        let t = crate::geometry::Transform::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y).unwrap();
+        let pinhole = Camera::new(Motion::Static(t), 8, 8, 0.5, 0.01, 1e4, 0.0, 0.0);
         let mut s = Counting(0);
         let cs = pinhole.sample(UVec2::new(3, 5), &mut s);
         assert_eq!(
@@ -264,7 +275,7 @@ mod tests {
         );
         assert_eq!(cs.p_film, Vec2::new(3.25, 5.25));
         assert_eq!((cs.time, cs.u_lens), (0.0, Vec2::ZERO));
-        let mut lens = Camera::new(t, 8, 8, 0.5, 0.01, 1e4, 0.1, 2.0);
+        let mut lens = Camera::new(Motion::Static(t), 8, 8, 0.5, 0.01, 1e4, 0.1, 2.0);
         lens.shutter_open = 1.0;
         lens.shutter_close = 3.0;
         let mut s = Counting(0);
@@ -280,8 +291,17 @@ mod tests {
 
     #[test]
     fn thin_lens_focuses() {
-        let t = Transform::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y).unwrap();
-        let cam = Camera::new(t, 32, 32, 30f32.to_radians(), 0.01, 1e4, 0.2, 3.0);
+        let t = crate::geometry::Transform::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y).unwrap();
+        let cam = Camera::new(
+            Motion::Static(t),
+            32,
+            32,
+            30f32.to_radians(),
+            0.01,
+            1e4,
+            0.2,
+            3.0,
+        );
         let pos = Vec2::new(10.3, 20.7);
         let mut pts = vec![];
         for u in [

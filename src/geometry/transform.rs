@@ -50,6 +50,20 @@ impl Transform {
             inv: o.inv * self.inv,
         }
     }
+    /// A box containing `b` transformed (the box of its eight transformed corners).
+    pub fn bounds(&self, b: &crate::geometry::Aabb) -> crate::geometry::Aabb {
+        if b.is_empty() {
+            return *b;
+        }
+        (0..8).fold(crate::geometry::Aabb::EMPTY, |acc, i| {
+            let c = Vec3::new(
+                if i & 1 == 0 { b.min.x } else { b.max.x },
+                if i & 2 == 0 { b.min.y } else { b.max.y },
+                if i & 4 == 0 { b.min.z } else { b.max.z },
+            );
+            acc.grow(self.point(c))
+        })
+    }
     pub fn is_identity(&self) -> bool {
         self.m == Mat4::IDENTITY
     }

@@ -7,20 +7,35 @@
 //! |---|---|---|---|
 //! | `direction` | [x, y, z] (direction of travel, normalised) | [0, 0, 1] | — |
 //! | `irradiance` | spectrum (illuminant) | 1 (× D65) | W·m⁻²·nm⁻¹ perpendicular to the beam |
+//! | `to_world` | transform, static or keyed | identity | turns `direction` (object space, as a vector) |
 //!
-//! A delta light: invisible to camera and BSDF rays, no MIS.
+//! A delta light: invisible to camera and BSDF rays, no MIS. A static `to_world` is applied to
+//! `direction` when the scene is built; keys turn it at each path's time.
 
 use super::{Emitter, LightSample};
 use crate::accel::Aggregate;
+use crate::anim::AnimatedTransform;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledWavelengths, Spectrum};
 use std::f32::consts::PI;
 
 #[derive(Clone, Debug)]
 pub struct DirectionalLight {
-    /// Unit direction the light travels.
+    /// Unit direction the light travels (in object space when `motion` is given).
     pub direction: Vec3,
     pub irradiance: Spectrum,
+    pub motion: Option<Box<AnimatedTransform>>,
+}
+
+impl DirectionalLight {
+    /// The unit world direction of travel at `time`.
+    #[inline]
+    pub fn direction_at(&self, time: f32) -> Vec3 {
+        match &self.motion {
+            None => self.direction,
+            Some(m) => m.at_or_nearest(time).vector(self.direction).normalize(),
+        }
+    }
 }
 
 impl Emitter for DirectionalLight {
@@ -32,12 +47,12 @@ impl Emitter for DirectionalLight {
         &self,
         _aggregate: &Aggregate,
         _ref_p: Vec3,
-        _time: f32,
+        time: f32,
         wl: &SampledWavelengths,
         _u: Vec2,
     ) -> Option<LightSample> {
         Some(LightSample {
-            wi: -self.direction,
+            wi: -self.direction_at(time),
             dist: f32::INFINITY,
             p: Vec3::ZERO,
             n: Vec3::ZERO,

@@ -7,19 +7,35 @@
 //! |---|---|---|---|
 //! | `position` | [x, y, z] | [0, 0, 0] | m |
 //! | `intensity` | spectrum (illuminant) | 1 (× D65) | W·sr⁻¹·nm⁻¹ |
+//! | `to_world` | transform, static or keyed | identity | places `position` (object space) |
 //!
-//! A delta light: invisible to camera and BSDF rays, no MIS.
+//! A delta light: invisible to camera and BSDF rays, no MIS. A static `to_world` is applied to
+//! `position` when the scene is built; keys move it at each path's time.
 
 use super::{Emitter, LightSample};
 use crate::accel::Aggregate;
+use crate::anim::AnimatedTransform;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledWavelengths, Spectrum};
 use std::f32::consts::PI;
 
 #[derive(Clone, Debug)]
 pub struct PointLight {
+    /// World position, or object-space position when `motion` is given.
     pub position: Vec3,
     pub intensity: Spectrum,
+    pub motion: Option<Box<AnimatedTransform>>,
+}
+
+impl PointLight {
+    /// The world position at `time`.
+    #[inline]
+    pub fn position_at(&self, time: f32) -> Vec3 {
+        match &self.motion {
+            None => self.position,
+            Some(m) => m.at_or_nearest(time).point(self.position),
+        }
+    }
 }
 
 impl Emitter for PointLight {
@@ -31,11 +47,12 @@ impl Emitter for PointLight {
         &self,
         _aggregate: &Aggregate,
         ref_p: Vec3,
-        _time: f32,
+        time: f32,
         wl: &SampledWavelengths,
         _u: Vec2,
     ) -> Option<LightSample> {
-        let d = self.position - ref_p;
+        let position = self.position_at(time);
+        let d = position - ref_p;
         let dist2 = d.length_squared();
         if dist2 <= 0.0 {
             return None;
@@ -44,7 +61,7 @@ impl Emitter for PointLight {
         Some(LightSample {
             wi: d / dist,
             dist,
-            p: self.position,
+            p: position,
             n: Vec3::ZERO,
             pdf: 1.0,
             li: self.intensity.eval(wl) / dist2,

@@ -125,10 +125,17 @@ pub fn load_file(path: &Path) -> Result<(Scene, RenderSettings), SceneError> {
 
 /// The canonical description of a scene file ([`crate::scene::canonical`]: every default filled
 /// in, presets and transforms resolved), after the checks [`load_file`] makes, in its order.
-pub fn canonical_file(path: &Path) -> Result<crate::scene::desc::SceneDesc, SceneError> {
+/// With `at_time`, the static scene at that time ([`crate::scene::canonical_at`]).
+pub fn canonical_file(
+    path: &Path,
+    at_time: Option<f32>,
+) -> Result<crate::scene::desc::SceneDesc, SceneError> {
     let desc = crate::scene::read_file(path)?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let canonical = crate::scene::canonical(&desc, path, base)?;
+    let canonical = match at_time {
+        None => crate::scene::canonical(&desc, path, base)?,
+        Some(t) => crate::scene::canonical_at(&desc, path, base, t)?,
+    };
     RenderSettings::from_desc(&desc, path)?;
     Ok(canonical)
 }

@@ -19,7 +19,7 @@ pub mod desc;
 mod error;
 pub mod tagged;
 
-pub use build::{build, canonical};
+pub use build::{build, canonical, canonical_at};
 pub use error::SceneError;
 
 use crate::accel::Aggregate;

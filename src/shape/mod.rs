@@ -51,6 +51,7 @@
 pub mod disk;
 pub mod interaction;
 pub mod mesh;
+mod moving;
 pub mod obj;
 pub mod ply;
 pub mod primitive;
@@ -61,12 +62,14 @@ pub mod triangle;
 pub use disk::{Disk, DiskFrame};
 pub use interaction::{PreliminaryIntersection, SurfaceInteraction};
 pub use mesh::{Mesh, MeshOptions};
+pub use moving::to_object_ray;
 pub use obj::{load_obj, load_obj_with, parse_obj};
 pub use ply::{load_ply, load_ply_with, parse_ply};
 pub use primitive::Primitive;
 pub use sphere::Sphere;
 
-use crate::geometry::{Aabb, Ray};
+use crate::anim::AnimatedTransform;
+use crate::geometry::{Aabb, Mat3, Ray};
 use glam::{Vec2, Vec3};
 use std::fmt;
 
@@ -190,6 +193,12 @@ pub trait ShapeType {
     fn pdf_direction(&self, _cache: &Self::Cache, area: f32, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
         area_pdf_to_solid_angle(1.0 / area, ref_p, p, n)
     }
+
+    /// Whether [`ShapeType::sample_direction`] is its own solid-angle strategy rather than the
+    /// default area sample (then an animated shape must be a similarity at every time).
+    fn samples_solid_angle(&self) -> bool {
+        false
+    }
 }
 
 /// Declares [`ShapeKind`], its private cache and [`Shape`]'s dispatch from one list of arms.
@@ -237,13 +246,23 @@ shapes! {
     Mesh(Mesh),
 }
 
-/// A validated shape with its sampling data. Build with [`Shape::new`]; immutable afterwards.
+/// A validated shape with its sampling data. Build with [`Shape::new`] (static, world space) or
+/// [`Shape::animated`] (object space under keys); immutable afterwards.
 #[derive(Clone, Debug)]
 pub struct Shape {
     kind: ShapeKind,
     cache: ShapeCache,
     area: f32,
     bounds: Aabb,
+    /// Keys of an animated shape, whose `kind` is then in object space (see [`moving`]).
+    motion: Option<Box<Moving>>,
+}
+
+#[derive(Clone, Debug)]
+struct Moving {
+    keys: AnimatedTransform,
+    /// The area of the object-space geometry.
+    object_area: f32,
 }
 
 impl Shape {
@@ -255,7 +274,33 @@ impl Shape {
             cache,
             area,
             bounds,
+            motion: None,
         })
+    }
+
+    /// A shape whose object-space geometry `kind` moves with `motion`. Its [`Shape::bounds`]
+    /// hold it at every time; its [`Shape::area`] is the area at the first key (exact when the
+    /// motion scales uniformly; it only weighs the light's share of NEE samples). A sphere's
+    /// keys must scale uniformly (the scene builder checks each key, as for a static sphere).
+    pub fn animated(kind: ShapeKind, motion: AnimatedTransform) -> Result<Shape, ShapeError> {
+        let (cache, area_obj, bounds_obj) = kind.prepare()?;
+        let det = Mat3::from_mat4(motion.key_matrix(0)).determinant().abs();
+        Ok(Shape {
+            kind,
+            cache,
+            area: area_obj * det.powf(2.0 / 3.0),
+            bounds: motion.motion_bounds(&bounds_obj),
+            motion: Some(Box::new(Moving {
+                keys: motion,
+                object_area: area_obj,
+            })),
+        })
+    }
+
+    /// The keys of an animated shape (`None` for a static one).
+    #[inline]
+    pub fn motion(&self) -> Option<&AnimatedTransform> {
+        self.motion.as_ref().map(|m| &m.keys)
     }
 
     pub fn sphere(center: Vec3, radius: f32, flip_normals: bool) -> Result<Shape, ShapeError> {
@@ -281,38 +326,51 @@ impl Shape {
     }
 
     /// Primitive `i` (< [`Shape::primitive_count`]) for the aggregate to bound and intersect;
-    /// `None` for an exactly degenerate triangle, which no ray can hit.
+    /// `None` for an exactly degenerate triangle, which no ray can hit. In object space for
+    /// an animated shape.
     #[inline]
     pub fn primitive(&self, i: usize) -> Option<Primitive> {
         with_cache!(self, |s, c| s.primitive(c, i))
     }
 
     /// The surface data of the hit `hit` of `ray` on this shape (Mitsuba's
-    /// `compute_surface_interaction`).
+    /// `compute_surface_interaction`). For an animated shape `hit` is the object-space hit
+    /// of `ray` at `ray.time` (as [`crate::accel::Aggregate`] finds it); the result is in
+    /// world space.
     #[inline]
     pub fn compute_surface_interaction(
         &self,
         ray: &Ray,
         hit: &PreliminaryIntersection,
     ) -> SurfaceInteraction {
-        let mut it = with_cache!(self, |s, c| s.surface_interaction(c, ray, hit));
+        let mut it = match &self.motion {
+            None => with_cache!(self, |s, c| s.surface_interaction(c, ray, hit)),
+            Some(m) => {
+                let xf = m.keys.at_or_nearest(ray.time);
+                let local = moving::to_object_ray(&xf, ray);
+                let it = with_cache!(self, |s, c| s.surface_interaction(c, &local, hit));
+                moving::to_world_interaction(&xf, &it)
+            }
+        };
         it.shape = hit.shape;
         it.prim = hit.prim;
         it
     }
 
+    /// World bounds; for an animated shape, over all times.
     #[inline]
     pub fn bounds(&self) -> Aabb {
         self.bounds
     }
 
-    /// Total surface area.
+    /// Total surface area (of an animated shape: see [`Shape::animated`]).
     #[inline]
     pub fn area(&self) -> f32 {
         self.area
     }
 
-    /// A point uniformly distributed by area; `pdf` = 1 / area.
+    /// A point uniformly distributed by area; `pdf` = 1 / area. Static shapes only (in object
+    /// space for an animated one).
     pub fn sample_area(&self, u: Vec2) -> PositionSample {
         with_cache!(self, |s, c| s.sample_position(c, u))
     }
@@ -320,16 +378,42 @@ impl Shape {
     /// A point on the shape as seen from `ref_p`, with its solid-angle density. `None` when the
     /// density is zero or undefined (`ref_p` on the sampled point, or the point seen edge-on).
     /// `time` is the path's time (static shapes ignore it).
-    pub fn sample_direction(&self, ref_p: Vec3, _time: f32, u: Vec2) -> Option<DirectionSample> {
-        with_cache!(self, |s, c| ShapeType::sample_direction(s, c, ref_p, u))
+    pub fn sample_direction(&self, ref_p: Vec3, time: f32, u: Vec2) -> Option<DirectionSample> {
+        let Some(m) = &self.motion else {
+            return with_cache!(self, |s, c| ShapeType::sample_direction(s, c, ref_p, u));
+        };
+        let xf = m.keys.at_or_nearest(time);
+        with_cache!(self, |s, c| {
+            if s.samples_solid_angle() {
+                let ref_obj = xf.inv.transform_point3(ref_p);
+                let ds = ShapeType::sample_direction(s, c, ref_obj, u)?;
+                moving::to_world_direction(&xf, ref_p, &ds)
+            } else {
+                let ps = s.sample_position(c, u);
+                area_to_direction(ref_p, moving::to_world_position(&xf, &ps))
+            }
+        })
     }
 
     /// The solid-angle density [`Shape::sample_direction`] has for returning the point `p` with
     /// normal `n` (as seen from `ref_p`).
-    pub fn pdf_direction(&self, ref_p: Vec3, _time: f32, p: Vec3, n: Vec3) -> f32 {
-        with_cache!(self, |s, c| ShapeType::pdf_direction(
-            s, c, self.area, ref_p, p, n
-        ))
+    pub fn pdf_direction(&self, ref_p: Vec3, time: f32, p: Vec3, n: Vec3) -> f32 {
+        let Some(m) = &self.motion else {
+            return with_cache!(self, |s, c| ShapeType::pdf_direction(
+                s, c, self.area, ref_p, p, n
+            ));
+        };
+        let xf = m.keys.at_or_nearest(time);
+        with_cache!(self, |s, c| {
+            let area_obj = m.object_area;
+            if s.samples_solid_angle() {
+                let ref_obj = xf.inv.transform_point3(ref_p);
+                let (p_obj, n_obj) = moving::to_object_point_normal(&xf, p, n);
+                ShapeType::pdf_direction(s, c, area_obj, ref_obj, p_obj, n_obj)
+            } else {
+                moving::area_pdf_direction(&xf, 1.0 / area_obj, ref_p, p, n)
+            }
+        })
     }
 }
 

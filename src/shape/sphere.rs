@@ -257,4 +257,8 @@ impl ShapeType for Sphere {
     fn pdf_direction(&self, _: &(), _area: f32, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
         self.pdf_cone(ref_p, p, n)
     }
+
+    fn samples_solid_angle(&self) -> bool {
+        true
+    }
 }

@@ -22,6 +22,7 @@
 use super::{Builder, Result, build};
 use crate::bsdf::{self, Bsdf, Ior};
 use crate::geometry::Transform;
+use crate::light::Light;
 use crate::scene::Scene;
 use crate::scene::desc::*;
 use crate::spectrum::Spectrum;
@@ -35,6 +36,25 @@ use std::path::Path;
 pub fn canonical(desc: &SceneDesc, file: &Path, base_dir: &Path) -> Result<SceneDesc> {
     let scene = build(desc, file, base_dir)?;
     Builder::new(desc, file, base_dir).canonical(&scene)
+}
+
+/// The static scene at `time`: [`canonical`] with every keyed `to_world` replaced by its
+/// interpolation at `time` (what the Mitsuba reference tool builds for each instant, and checks
+/// its own interpolation against), and the shutter closed at `time`.
+pub fn canonical_at(
+    desc: &SceneDesc,
+    file: &Path,
+    base_dir: &Path,
+    time: f32,
+) -> Result<SceneDesc> {
+    let scene = build(desc, file, base_dir)?;
+    let mut b = Builder::new(desc, file, base_dir);
+    b.at_time = Some(time);
+    let mut c = b.canonical(&scene)?;
+    let p = c.sensor.params_mut();
+    p.shutter_open = time;
+    p.shutter_close = time;
+    Ok(c)
 }
 
 impl Builder<'_> {
@@ -51,20 +71,47 @@ impl Builder<'_> {
         let emitters = desc
             .emitters
             .iter()
-            .map(|e| match e {
-                EmitterDesc::Point(p) => EmitterDesc::Point(PointDesc {
-                    position: p.position,
-                    intensity: self.resolved(&p.intensity),
-                }),
-                EmitterDesc::Directional(d) => EmitterDesc::Directional(DirectionalDesc {
-                    direction: d.direction,
-                    irradiance: self.resolved(&d.irradiance),
-                }),
-                EmitterDesc::Constant(c) => EmitterDesc::Constant(ConstantDesc {
+            .enumerate()
+            .map(|(i, e)| match e {
+                // A static placement is applied (Mitsuba takes `position` or `to_world`, not
+                // both); keys stay keys, around the object-space position or direction.
+                EmitterDesc::Point(p) => Ok(EmitterDesc::Point(match scene_light(scene, i) {
+                    Light::Point(l) if l.motion.is_none() || self.at_time.is_some() => PointDesc {
+                        position: l.position_at(self.at_time.unwrap_or(0.0)).to_array(),
+                        intensity: self.resolved(&p.intensity),
+                        to_world: ToWorldDesc::default(),
+                    },
+                    _ => PointDesc {
+                        position: p.position,
+                        intensity: self.resolved(&p.intensity),
+                        to_world: self
+                            .canonical_to_world(&p.to_world, &format!("emitters[{i}].to_world"))?,
+                    },
+                })),
+                EmitterDesc::Directional(d) => {
+                    Ok(EmitterDesc::Directional(match scene_light(scene, i) {
+                        Light::Directional(l) if l.motion.is_none() || self.at_time.is_some() => {
+                            DirectionalDesc {
+                                direction: l.direction_at(self.at_time.unwrap_or(0.0)).to_array(),
+                                irradiance: self.resolved(&d.irradiance),
+                                to_world: ToWorldDesc::default(),
+                            }
+                        }
+                        _ => DirectionalDesc {
+                            direction: d.direction,
+                            irradiance: self.resolved(&d.irradiance),
+                            to_world: self.canonical_to_world(
+                                &d.to_world,
+                                &format!("emitters[{i}].to_world"),
+                            )?,
+                        },
+                    }))
+                }
+                EmitterDesc::Constant(c) => Ok(EmitterDesc::Constant(ConstantDesc {
                     radiance: self.resolved(&c.radiance),
-                }),
+                })),
             })
-            .collect();
+            .collect::<Result<Vec<_>>>()?;
         Ok(SceneDesc {
             integrator: desc.integrator.clone(),
             sensor: self.canonical_sensor(scene)?,
@@ -84,7 +131,7 @@ impl Builder<'_> {
             fov: Some(fov),
             fov_axis,
             focal_length: None,
-            to_world: matrix(&cam.to_world),
+            to_world: self.canonical_to_world(&p.to_world, "sensor.to_world")?,
             near_clip: cam.near_clip,
             far_clip: cam.far_clip,
             aperture_radius: thin.then_some(cam.aperture_radius),
@@ -109,7 +156,7 @@ impl Builder<'_> {
         path: &str,
     ) -> Result<ShapeDesc> {
         let c = &d.common;
-        let to_world = self.transform(&c.to_world, &format!("{path}.to_world"))?;
+        let to_world = self.canonical_to_world(&c.to_world, &format!("{path}.to_world"))?;
         let bsdf = match &c.bsdf {
             Some(BsdfRef::Id(id)) => BsdfRef::Id(id.clone()),
             Some(BsdfRef::Inline(b)) => {
@@ -128,7 +175,7 @@ impl Builder<'_> {
             },
         };
         let common = ShapeCommonDesc {
-            to_world: matrix(&to_world),
+            to_world,
             flip_normals: c.flip_normals,
             bsdf: Some(bsdf),
             emitter: c.emitter.as_ref().map(|e| AreaEmitterDesc {
@@ -248,6 +295,38 @@ impl Builder<'_> {
             SpectrumDesc::Ref(id) => self.desc.spectra[id].clone(),
             other => other.clone(),
         }
+    }
+}
+
+/// The light built from `emitters[i]` (after the area lights of shapes).
+fn scene_light(scene: &Scene, i: usize) -> &Light {
+    let areas = scene.shape_light.iter().filter(|l| l.is_some()).count();
+    &scene.lights[areas + i]
+}
+
+impl Builder<'_> {
+    /// A `to_world` as one row-major matrix, or keys of one matrix each; at [`Builder::at_time`]
+    /// (when set) the keys interpolated to one static matrix.
+    fn canonical_to_world(&self, d: &ToWorldDesc, path: &str) -> Result<ToWorldDesc> {
+        Ok(match (d, self.at_time) {
+            (ToWorldDesc::Static(ops), _) => {
+                ToWorldDesc::Static(matrix(&self.transform(ops, path)?))
+            }
+            (ToWorldDesc::Keys(_), Some(t)) => {
+                ToWorldDesc::Static(matrix(&self.motion(d, path, |_, _| Ok(()))?.at(t)))
+            }
+            (ToWorldDesc::Keys(k), None) => {
+                let mut keys = Vec::with_capacity(k.keys.len());
+                for (j, key) in k.keys.iter().enumerate() {
+                    let p = format!("{path}.keys[{j}].to_world");
+                    keys.push(TransformKeyDesc {
+                        time: key.time,
+                        to_world: matrix(&self.transform(&key.to_world, &p)?),
+                    });
+                }
+                ToWorldDesc::Keys(KeysDesc { keys })
+            }
+        })
     }
 }
 

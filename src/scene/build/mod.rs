@@ -13,11 +13,12 @@ mod shape;
 mod spectrum;
 mod transform;
 
-pub use canonical::canonical;
+pub use canonical::{canonical, canonical_at};
 
 use super::desc::*;
 use super::{Scene, SceneError};
 use crate::accel::Aggregate;
+use crate::anim::Motion;
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::geometry::Vec3;
 use crate::light::{
@@ -47,6 +48,8 @@ struct Builder<'a> {
     base_dir: &'a Path,
     bsdfs: Vec<Bsdf>,
     named_bsdf: HashMap<String, u32>,
+    /// Canonical form only: resolve keyed transforms at this time ([`canonical_at`]).
+    at_time: Option<f32>,
 }
 
 /// Build the render scene from a parsed description.
@@ -66,6 +69,7 @@ impl<'a> Builder<'a> {
             base_dir,
             bsdfs: Vec::new(),
             named_bsdf: HashMap::new(),
+            at_time: None,
         }
     }
 }
@@ -163,26 +167,43 @@ impl Builder<'_> {
         for (i, ed) in desc.emitters.iter().enumerate() {
             let path = format!("emitters[{i}]");
             let light = match ed {
-                EmitterDesc::Point(p) => Light::Point(PointLight {
-                    position: self.vec3(p.position, &format!("{path}.position"))?,
-                    intensity: self.spectrum(
-                        &p.intensity,
-                        Role::Illuminant,
-                        &format!("{path}.intensity"),
-                    )?,
-                }),
+                EmitterDesc::Point(p) => {
+                    let position = self.vec3(p.position, &format!("{path}.position"))?;
+                    let motion =
+                        self.motion(&p.to_world, &format!("{path}.to_world"), |_, _| Ok(()))?;
+                    let (position, motion) = match motion {
+                        Motion::Static(t) => (t.point(position), None),
+                        Motion::Animated(a) => (position, Some(Box::new(a))),
+                    };
+                    Light::Point(PointLight {
+                        position,
+                        intensity: self.spectrum(
+                            &p.intensity,
+                            Role::Illuminant,
+                            &format!("{path}.intensity"),
+                        )?,
+                        motion,
+                    })
+                }
                 EmitterDesc::Directional(dl) => {
                     let d = self.vec3(dl.direction, &format!("{path}.direction"))?;
                     self.check(d.length() > 0.0, &format!("{path}.direction"), || {
                         "must not be zero".into()
                     })?;
+                    let motion =
+                        self.motion(&dl.to_world, &format!("{path}.to_world"), |_, _| Ok(()))?;
+                    let (direction, motion) = match motion {
+                        Motion::Static(t) => (t.vector(d).normalize(), None),
+                        Motion::Animated(a) => (d.normalize(), Some(Box::new(a))),
+                    };
                     Light::Directional(DirectionalLight {
-                        direction: d.normalize(),
+                        direction,
                         irradiance: self.spectrum(
                             &dl.irradiance,
                             Role::Illuminant,
                             &format!("{path}.irradiance"),
                         )?,
+                        motion,
                     })
                 }
                 EmitterDesc::Constant(cd) => {

@@ -17,14 +17,16 @@ impl Builder<'_> {
             "sensor.film.height",
             || format!("must be in [1, {max}], got {}", film.height),
         )?;
-        let to_world = self.transform(&p.to_world, "sensor.to_world")?;
-        let m = to_world.m;
-        for (i, axis) in [m.x_axis, m.y_axis, m.z_axis].iter().enumerate() {
-            let len = axis.truncate().length();
-            self.check((len - 1.0).abs() < 1e-3, "sensor.to_world", || {
-                format!("must not contain scale (axis {i} has length {len})")
-            })?;
-        }
+        let to_world = self.motion(&p.to_world, "sensor.to_world", |t, path| {
+            let m = t.m;
+            for (i, axis) in [m.x_axis, m.y_axis, m.z_axis].iter().enumerate() {
+                let len = axis.truncate().length();
+                self.check((len - 1.0).abs() < 1e-3, path, || {
+                    format!("must not contain scale (axis {i} has length {len})")
+                })?;
+            }
+            Ok(())
+        })?;
         let (fov_deg, axis) = self.fov()?;
         let fov_x = camera::horizontal_fov(fov_deg, axis, film.width, film.height);
         let near = self.positive(p.near_clip, "sensor.near_clip")?;

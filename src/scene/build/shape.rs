@@ -1,33 +1,41 @@
 //! Shapes: spheres, rectangles, cubes, disks and mesh files.
+//!
+//! A static `to_world` is applied to the geometry once (world-space shapes); a keyed one leaves
+//! the geometry in object space and moves it at render time ([`Shape::animated`]). Every key
+//! obeys the rule a static `to_world` of that shape type does.
 
 use super::{Builder, Result};
+use crate::anim::Motion;
+use crate::geometry::Transform;
 use crate::scene::desc::{ShapeDesc, ShapeKindDesc};
 use crate::shape::{self, Disk, Mesh, Shape, ShapeKind, Sphere};
 
 impl Builder<'_> {
     pub(super) fn shape(&self, d: &ShapeDesc, path: &str) -> Result<Shape> {
         let c = &d.common;
-        let to_world = self.transform(&c.to_world, &format!("{path}.to_world"))?;
+        let tw_path = format!("{path}.to_world");
+        let motion = match &d.kind {
+            ShapeKindDesc::Sphere(_) => {
+                self.motion(&c.to_world, &tw_path, |t, p| self.uniform_scale(t, p))?
+            }
+            ShapeKindDesc::Disk(_) => {
+                self.motion(&c.to_world, &tw_path, |t, p| self.disk_scale(t, p))?
+            }
+            _ => self.motion(&c.to_world, &tw_path, |_, _| Ok(()))?,
+        };
+        // The geometry's own placement: the static transform, or identity (object space).
+        let to_world = match &motion {
+            Motion::Static(t) => *t,
+            Motion::Animated(_) => Transform::IDENTITY,
+        };
         let flip = c.flip_normals;
         let kind = match &d.kind {
             ShapeKindDesc::Sphere(s) => {
                 let center = self.vec3(s.center, &format!("{path}.center"))?;
                 let radius = self.positive(s.radius, &format!("{path}.radius"))?;
-                // Effective transform: to_world · translate(center) · scale(radius); only uniform scale.
-                let m = to_world.m;
-                let sx = m.x_axis.truncate().length();
-                let sy = m.y_axis.truncate().length();
-                let sz = m.z_axis.truncate().length();
-                let tol = 1e-4 * sx.max(sy).max(sz);
-                self.check(
-                    (sx - sy).abs() <= tol && (sx - sz).abs() <= tol,
-                    &format!("{path}.to_world"),
-                    || {
-                        format!(
-                            "a sphere allows only uniform scale, got axis scales ({sx}, {sy}, {sz})"
-                        )
-                    },
-                )?;
+                // Effective transform: to_world · translate(center) · scale(radius); the scale
+                // is uniform (checked above).
+                let sx = to_world.m.x_axis.truncate().length();
                 ShapeKind::Sphere(Sphere {
                     center: to_world.point(center),
                     radius: radius * sx,
@@ -44,21 +52,10 @@ impl Builder<'_> {
                 m.flip_normals = flip;
                 ShapeKind::Mesh(m)
             }
-            ShapeKindDesc::Disk(_) => {
-                let m = to_world.m;
-                let sx = m.x_axis.truncate().length();
-                let sy = m.y_axis.truncate().length();
-                let orth = m.x_axis.truncate().dot(m.y_axis.truncate()).abs() <= 1e-4 * sx * sy;
-                self.check(
-                    (sx - sy).abs() <= 1e-4 * sx.max(sy) && orth,
-                    &format!("{path}.to_world"),
-                    || format!("a disk allows no non-uniform scale in its plane, got ({sx}, {sy})"),
-                )?;
-                ShapeKind::Disk(Disk {
-                    to_world,
-                    flip_normals: flip,
-                })
-            }
+            ShapeKindDesc::Disk(_) => ShapeKind::Disk(Disk {
+                to_world,
+                flip_normals: flip,
+            }),
             ShapeKindDesc::Obj(f) | ShapeKindDesc::Ply(f) => {
                 let file = self.base_dir.join(&f.filename);
                 let fpath = format!("{path}.filename");
@@ -85,6 +82,35 @@ impl Builder<'_> {
                 ShapeKind::Mesh(m)
             }
         };
-        Shape::new(kind).map_err(|e| self.err(path, e.to_string()))
+        match motion {
+            Motion::Static(_) => Shape::new(kind),
+            Motion::Animated(keys) => Shape::animated(kind, keys),
+        }
+        .map_err(|e| self.err(path, e.to_string()))
+    }
+
+    /// A sphere's `to_world` may scale only uniformly (Mitsuba's rule).
+    fn uniform_scale(&self, t: &Transform, path: &str) -> Result<()> {
+        let m = t.m;
+        let sx = m.x_axis.truncate().length();
+        let sy = m.y_axis.truncate().length();
+        let sz = m.z_axis.truncate().length();
+        let tol = 1e-4 * sx.max(sy).max(sz);
+        self.check(
+            (sx - sy).abs() <= tol && (sx - sz).abs() <= tol,
+            path,
+            || format!("a sphere allows only uniform scale, got axis scales ({sx}, {sy}, {sz})"),
+        )
+    }
+
+    /// A disk's `to_world` must map the unit disk to a circle (Mitsuba's rule).
+    fn disk_scale(&self, t: &Transform, path: &str) -> Result<()> {
+        let m = t.m;
+        let sx = m.x_axis.truncate().length();
+        let sy = m.y_axis.truncate().length();
+        let orth = m.x_axis.truncate().dot(m.y_axis.truncate()).abs() <= 1e-4 * sx * sy;
+        self.check((sx - sy).abs() <= 1e-4 * sx.max(sy) && orth, path, || {
+            format!("a disk allows no non-uniform scale in its plane, got ({sx}, {sy})")
+        })
     }
 }

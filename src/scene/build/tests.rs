@@ -39,7 +39,14 @@ fn shape_bsdf(d: &SceneDesc, i: usize) -> &BsdfDesc {
     }
 }
 
-fn rows(ops: &[TransformOp]) -> [[f32; 4]; 4] {
+fn rows(d: &ToWorldDesc) -> [[f32; 4]; 4] {
+    match d {
+        ToWorldDesc::Static(ops) => chain_rows(ops),
+        other => panic!("not static: {other:?}"),
+    }
+}
+
+fn chain_rows(ops: &[TransformOp]) -> [[f32; 4]; 4] {
     match ops {
         [TransformOp::Matrix(MatrixDesc::Rows(r))] => *r,
         other => panic!("not one row-major matrix: {other:?}"),
@@ -243,7 +250,10 @@ fn matrices_are_the_builders_transforms() {
     let d = desc(&json);
     let c = canon(&json);
     let b = Builder::new(&d, Path::new(FILE), Path::new("."));
-    let t = b.transform(&d.shapes[0].common.to_world, "t").unwrap();
+    let ToWorldDesc::Static(ops) = &d.shapes[0].common.to_world else {
+        panic!("static")
+    };
+    let t = b.transform(ops, "t").unwrap();
     assert_eq!(
         rows(&c.shapes[0].common.to_world),
         t.m.transpose().to_cols_array_2d()
@@ -251,7 +261,13 @@ fn matrices_are_the_builders_transforms() {
     let scene = build(&d, Path::new(FILE), Path::new(".")).unwrap();
     assert_eq!(
         rows(&c.sensor.params().to_world),
-        scene.camera.to_world.m.transpose().to_cols_array_2d()
+        scene
+            .camera
+            .to_world
+            .at(0.0)
+            .m
+            .transpose()
+            .to_cols_array_2d()
     );
 }
 

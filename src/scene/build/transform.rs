@@ -1,10 +1,40 @@
-//! `to_world` chains to affine transforms.
+//! `to_world` chains to affine transforms, and keys of chains to [`Motion`]s.
 
 use super::{Builder, Result};
+use crate::anim::{AnimatedTransform, Motion};
 use crate::geometry::{Mat4, Transform, Vec3};
-use crate::scene::desc::{MatrixDesc, ScaleDesc, TransformOp};
+use crate::scene::desc::{MatrixDesc, ScaleDesc, ToWorldDesc, TransformOp};
 
 impl Builder<'_> {
+    /// A static or keyed `to_world` at `path`. `check(transform, path)` applies the owner's own
+    /// rule (a sphere's uniform scale, a camera's lack of scale) to the static transform or to
+    /// each key, so a keyed `to_world` obeys exactly what a static one does.
+    pub(super) fn motion(
+        &self,
+        d: &ToWorldDesc,
+        path: &str,
+        check: impl Fn(&Transform, &str) -> Result<()>,
+    ) -> Result<Motion> {
+        let keys = match d {
+            ToWorldDesc::Static(ops) => {
+                let t = self.transform(ops, path)?;
+                check(&t, path)?;
+                return Ok(Motion::Static(t));
+            }
+            ToWorldDesc::Keys(k) => &k.keys,
+        };
+        let mut mats = Vec::with_capacity(keys.len());
+        for (i, key) in keys.iter().enumerate() {
+            let p = format!("{path}.keys[{i}].to_world");
+            let t = self.transform(&key.to_world, &p)?;
+            check(&t, &p)?;
+            mats.push((key.time, t.m));
+        }
+        AnimatedTransform::new(&mats)
+            .map(Motion::Animated)
+            .map_err(|e| self.err(format!("{path}.{}", e.location()), e.reason()))
+    }
+
     pub(super) fn transform(&self, ops: &[TransformOp], path: &str) -> Result<Transform> {
         let mut m = Mat4::IDENTITY;
         for (i, op) in ops.iter().enumerate() {

@@ -1,6 +1,6 @@
 //! Emitters: `emitters` (point, directional, constant) and the area emitter of a shape.
 
-use super::{SpectrumDesc, V3, unit};
+use super::{SpectrumDesc, ToWorldDesc, V3, unit};
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +25,9 @@ pub struct PointDesc {
     /// Radiant intensity in W·sr⁻¹.
     #[serde(default = "unit")]
     pub intensity: SpectrumDesc,
+    /// Places `position` (object space) in the world; static or keyed.
+    #[serde(default)]
+    pub to_world: ToWorldDesc,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -36,6 +39,9 @@ pub struct DirectionalDesc {
     /// Irradiance on a surface perpendicular to the beam, W·m⁻².
     #[serde(default = "unit")]
     pub irradiance: SpectrumDesc,
+    /// Turns `direction` (object space) into the world; static or keyed.
+    #[serde(default)]
+    pub to_world: ToWorldDesc,
 }
 fn plus_z() -> V3 {
     [0.0, 0.0, 1.0]

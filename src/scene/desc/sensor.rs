@@ -1,6 +1,6 @@
 //! `sensor`: the camera, with its `film` (size, reconstruction filter) and `sampler`.
 
-use super::TransformOp;
+use super::ToWorldDesc;
 pub use crate::camera::FovAxis;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
@@ -38,7 +38,7 @@ pub struct PerspectiveDesc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub focal_length: Option<String>,
     #[serde(default)]
-    pub to_world: Vec<TransformOp>,
+    pub to_world: ToWorldDesc,
     #[serde(default = "default_near_clip")]
     pub near_clip: f32,
     #[serde(default = "default_far_clip")]

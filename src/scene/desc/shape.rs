@@ -8,7 +8,7 @@
 //!   "to_world": [{ "translate": [1, 0, 0] }], "bsdf": "white" }
 //! ```
 
-use super::{AreaEmitterDesc, BsdfRef, TransformOp, V3, one, yes};
+use super::{AreaEmitterDesc, BsdfRef, ToWorldDesc, V3, one, yes};
 use crate::tagged_common;
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ tagged_common!(ShapeDesc { common: ShapeCommonDesc, kind: ShapeKindDesc }, "shap
 #[serde(deny_unknown_fields)]
 pub struct ShapeCommonDesc {
     #[serde(default)]
-    pub to_world: Vec<TransformOp>,
+    pub to_world: ToWorldDesc,
     #[serde(default)]
     pub flip_normals: bool,
     /// Default: diffuse 0.5, or black when the shape is an emitter (Mitsuba).

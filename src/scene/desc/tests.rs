@@ -31,7 +31,10 @@ fn common_and_own_fields_are_both_read() {
     )
     .unwrap();
     let s = &d.shapes[0];
-    assert!(s.common.flip_normals && s.common.to_world.len() == 1);
+    assert!(
+        s.common.flip_normals
+            && matches!(&s.common.to_world, super::ToWorldDesc::Static(v) if v.len() == 1)
+    );
     assert!(matches!(&s.kind, super::ShapeKindDesc::Sphere(sp) if sp.radius == 2.0));
     let m = &d.shapes[1];
     assert!(!m.common.flip_normals && m.common.bsdf.is_none());

@@ -36,3 +36,68 @@ pub enum MatrixDesc {
     Flat([f32; 16]),
     Rows([[f32; 4]; 4]),
 }
+
+/// A `to_world`: a plain chain of steps (static), or keys `{"keys": [{"time": t, "to_world":
+/// [steps]}, ...]}` interpolated over time ([`crate::anim::AnimatedTransform`]).
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum ToWorldDesc {
+    Static(Vec<TransformOp>),
+    Keys(KeysDesc),
+}
+
+impl Default for ToWorldDesc {
+    fn default() -> Self {
+        ToWorldDesc::Static(Vec::new())
+    }
+}
+
+impl ToWorldDesc {
+    pub fn is_animated(&self) -> bool {
+        matches!(self, ToWorldDesc::Keys(_))
+    }
+}
+
+/// The keyed form of a [`ToWorldDesc`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KeysDesc {
+    pub keys: Vec<TransformKeyDesc>,
+}
+
+/// One key: the chain of steps that holds at `time`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformKeyDesc {
+    pub time: f32,
+    pub to_world: Vec<TransformOp>,
+}
+
+// An array is a chain, an object is keys. Written by hand (not `untagged`) so that an error
+// inside either form keeps its JSON path (`to_world.keys[1].to_world[0].scale`).
+impl<'de> Deserialize<'de> for ToWorldDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ToWorldDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(r#"a list of transform steps or {"keys": [{"time": t, "to_world": [...]}, ...]}"#)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                a: A,
+            ) -> Result<ToWorldDesc, A::Error> {
+                Vec::deserialize(serde::de::value::SeqAccessDeserializer::new(a))
+                    .map(ToWorldDesc::Static)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                a: A,
+            ) -> Result<ToWorldDesc, A::Error> {
+                KeysDesc::deserialize(serde::de::value::MapAccessDeserializer::new(a))
+                    .map(ToWorldDesc::Keys)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
