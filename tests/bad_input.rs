@@ -276,3 +276,131 @@ fn shutter_closing_before_it_opens() {
         ],
     );
 }
+
+/// Keyed `to_world`s: each bad key named by its JSON path, wherever keys are accepted.
+#[test]
+fn bad_transform_keys() {
+    let key = |t: &str, steps: &str| format!(r#"{{ "time": {t}, "to_world": [{steps}] }}"#);
+    let id = r#"{ "translate": [0, 0, 0] }"#;
+    let keys = |ks: &[String]| format!(r#"{{ "keys": [{}] }}"#, ks.join(", "));
+    let sphere = |tw: &str| {
+        GOOD.replace(
+            r#"{ "type": "sphere", "radius": 1,"#,
+            &format!(r#"{{ "type": "sphere", "radius": 1, "to_world": {tw},"#),
+        )
+    };
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "keys_out_of_order",
+            sphere(&keys(&[key("1", id), key("0.5", id)])),
+            vec!["shapes[0].to_world.keys[1].time", "increase strictly", "0.5 after 1"],
+        ),
+        (
+            "keys_duplicate_time",
+            sphere(&keys(&[key("0", id), key("1", id), key("1", id)])),
+            vec!["shapes[0].to_world.keys[2].time", "increase strictly"],
+        ),
+        (
+            "one_key",
+            sphere(&keys(&[key("0", id)])),
+            vec!["shapes[0].to_world.keys", "at least two keys, got 1"],
+        ),
+        (
+            "no_keys",
+            sphere(&keys(&[])),
+            vec!["shapes[0].to_world.keys", "at least two keys, got 0"],
+        ),
+        (
+            "non_finite_time",
+            sphere(&keys(&[key("0", id), key("1e39", id)])),
+            vec!["shapes[0].to_world.keys[1].time", "finite"],
+        ),
+        (
+            "zero_scale_at_a_key",
+            sphere(&keys(&[key("0", id), key("1", r#"{ "scale": 0 }"#)])),
+            vec!["shapes[0].to_world.keys[1].to_world[0].scale", "non-zero"],
+        ),
+        (
+            "half_turn_between_keys",
+            sphere(&keys(&[
+                key("0", id),
+                key("1", r#"{ "rotate": { "axis": [0, 1, 0], "angle": 180 } }"#),
+            ])),
+            vec!["shapes[0].to_world.keys[1].to_world", "half turn", "add a key"],
+        ),
+        (
+            "more_than_a_half_turn",
+            sphere(&keys(&[
+                key("0", r#"{ "rotate": { "axis": [1, 0, 0], "angle": 0 } }"#),
+                key("1", r#"{ "rotate": { "axis": [1, 0, 0], "angle": 200 } }"#),
+            ])),
+            vec!["shapes[0].to_world.keys[1].to_world[0].rotate.angle", "turns by 200°", "half turn"],
+        ),
+        (
+            "mirror_between_keys",
+            GOOD.replace(
+                r#""shapes": [ { "type": "sphere", "radius": 1,"#,
+                &format!(
+                    r#""shapes": [ {{ "type": "cube", "to_world": {},"#,
+                    keys(&[key("0", id), key("1", r#"{ "scale": [-1, 1, 1] }"#)])
+                ),
+            ),
+            vec!["shapes[0].to_world.keys[1].to_world", "mirrors"],
+        ),
+        (
+            "sphere_key_non_uniform",
+            sphere(&keys(&[key("0", id), key("1", r#"{ "scale": [1, 2, 1] }"#)])),
+            vec!["shapes[0].to_world.keys[1].to_world", "uniform scale"],
+        ),
+        (
+            "unknown_key_field",
+            sphere(r#"{ "keys": [{ "time": 0, "to_world": [], "speed": 2 }, { "time": 1, "to_world": [] }] }"#),
+            vec!["shapes[0].to_world.keys[0]", "speed"],
+        ),
+        (
+            "key_without_time",
+            sphere(r#"{ "keys": [{ "to_world": [] }, { "time": 1, "to_world": [] }] }"#),
+            vec!["shapes[0].to_world.keys[0]", "time"],
+        ),
+        (
+            "unknown_field_beside_keys",
+            sphere(r#"{ "keys": [], "interpolation": "linear" }"#),
+            vec!["shapes[0].to_world", "interpolation"],
+        ),
+        (
+            "to_world_not_a_list_or_keys",
+            sphere(r#""spin""#),
+            vec!["shapes[0].to_world", "keys"],
+        ),
+        (
+            "camera_key_with_scale",
+            GOOD.replace(
+                r#""to_world": [{ "look_at": { "origin": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0] } }],"#,
+                &format!(
+                    r#""to_world": {},"#,
+                    keys(&[
+                        key("0", r#"{ "look_at": { "origin": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0] } }"#),
+                        key("1", r#"{ "scale": 2 }"#),
+                    ])
+                ),
+            ),
+            vec!["sensor.to_world.keys[1].to_world", "scale"],
+        ),
+        (
+            "point_light_keys_out_of_order",
+            GOOD.replace(
+                r#"{ "type": "constant", "radiance": 1 }"#,
+                &format!(
+                    r#"{{ "type": "point", "to_world": {} }}"#,
+                    keys(&[key("2", id), key("1", id)])
+                ),
+            ),
+            vec!["emitters[0].to_world.keys[1].time", "increase strictly"],
+        ),
+    ];
+    for (name, json, expect) in cases {
+        let mut e = vec!["bad.json"];
+        e.extend(expect);
+        expect_scene_error(name, &json, &e);
+    }
+}

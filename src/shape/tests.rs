@@ -6,6 +6,7 @@ use crate::geometry::{Mat4, Ray, Transform};
 use crate::sampling::chi2::{self, Chi2Config, Discrete};
 use crate::sampling::{Rng, warp};
 use disk::DiskFrame;
+use glam::Vec3;
 use std::f32::consts::PI;
 use triangle::TriRay;
 
@@ -26,10 +27,15 @@ impl Shapes {
     fn preliminary(&self, ray: &Ray, t_max: f32) -> Option<PreliminaryIntersection> {
         let mut best: Option<PreliminaryIntersection> = None;
         for (si, s) in self.0.iter().enumerate() {
+            // An animated shape's primitives are in object space, at the ray's time.
+            let local = match s.motion() {
+                Some(m) => to_object_ray(&m.at_or_nearest(ray.time), ray),
+                None => *ray,
+            };
             for i in 0..s.primitive_count() {
                 let Some(prim) = s.primitive(i) else { continue };
                 let closest = best.map_or(t_max, |b| b.t);
-                if let Some((t, b1, b2)) = prim.intersect(ray.o, ray.d, closest) {
+                if let Some((t, b1, b2)) = prim.intersect(local.o, local.d, closest) {
                     let tri = match prim {
                         Primitive::Triangle(v) => v,
                         _ => [Vec3::ZERO; 3],
@@ -658,7 +664,208 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
             Shape::mesh(Mesh::cube(&tc)).unwrap(),
             Vec3::ZERO,
         ),
+        // Animated: keys at t = −1 and 1, queried at t = 0 (between them).
+        (
+            "moving sphere outside",
+            moving(
+                ShapeKind::Sphere(Sphere {
+                    center: Vec3::new(0.2, 0.0, 0.1),
+                    radius: 0.5,
+                    flip_normals: false,
+                }),
+                Mat4::from_translation(Vec3::new(-0.5, 0.0, 2.5))
+                    * Mat4::from_scale(Vec3::splat(1.5)),
+                Mat4::from_translation(Vec3::new(0.5, 0.3, 3.5)) * Mat4::from_rotation_y(1.2),
+            ),
+            Vec3::ZERO,
+        ),
+        (
+            "moving sphere inside",
+            moving(
+                ShapeKind::Sphere(Sphere {
+                    center: Vec3::ZERO,
+                    radius: 1.0,
+                    flip_normals: true,
+                }),
+                Mat4::from_translation(Vec3::new(-0.2, 0.0, 0.0)),
+                Mat4::from_translation(Vec3::new(0.4, 0.1, 0.0))
+                    * Mat4::from_rotation_z(0.8)
+                    * Mat4::from_scale(Vec3::splat(1.2)),
+            ),
+            Vec3::ZERO,
+        ),
+        (
+            "moving rectangle",
+            moving(
+                ShapeKind::Mesh(Mesh::rectangle(&Transform::IDENTITY)),
+                t.m,
+                Mat4::from_translation(Vec3::new(-0.3, 0.2, 1.5))
+                    * Mat4::from_rotation_x(0.5)
+                    * Mat4::from_scale(Vec3::new(0.3, 0.9, 1.0)),
+            ),
+            Vec3::ZERO,
+        ),
+        (
+            "moving disk",
+            moving(
+                ShapeKind::Disk(Disk::new(Transform::IDENTITY, false).unwrap()),
+                td.m,
+                Mat4::from_translation(Vec3::new(0.0, -0.3, 1.2))
+                    * Mat4::from_rotation_y(0.6)
+                    * Mat4::from_scale(Vec3::new(0.5, 0.5, 2.0)),
+            ),
+            Vec3::ZERO,
+        ),
+        // Non-uniform scale that differs per face: not uniform by world area, yet its density
+        // is known exactly (the area Jacobian per face).
+        (
+            "moving cube inside",
+            moving(
+                ShapeKind::Mesh(Mesh::cube(&Transform::IDENTITY)),
+                tc.m,
+                Mat4::from_translation(Vec3::new(-0.2, 0.1, 0.0))
+                    * Mat4::from_rotation_y(1.0)
+                    * Mat4::from_scale(Vec3::new(0.6, 1.8, 0.9)),
+            ),
+            Vec3::ZERO,
+        ),
     ]
+}
+
+/// `kind` (object space) moving from `a` at t = −1 to `b` at t = 1.
+fn moving(kind: ShapeKind, a: Mat4, b: Mat4) -> Shape {
+    let keys = crate::anim::AnimatedTransform::new(&[(-1.0, a), (1.0, b)]).unwrap();
+    Shape::animated(kind, keys).unwrap()
+}
+
+/// At any time an animated shape is its static copy placed by the transform of that time: the
+/// same hits (distance, point, normals, uv) and, for the similarities and planar shapes whose
+/// world density is uniform either way, the same solid-angle densities.
+#[test]
+fn animated_shapes_are_their_static_copies_at_each_time() {
+    let a = Mat4::from_translation(Vec3::new(-1.0, 0.2, 0.0)) * Mat4::from_rotation_y(-0.6);
+    let b = Mat4::from_translation(Vec3::new(1.0, -0.2, 0.5))
+        * Mat4::from_rotation_y(0.9)
+        * Mat4::from_rotation_x(0.3);
+    let stretch = Mat4::from_scale(Vec3::new(0.8, 0.5, 1.3));
+    let keys =
+        crate::anim::AnimatedTransform::new(&[(0.0, a * stretch), (1.0, b * stretch)]).unwrap();
+    let uniform = crate::anim::AnimatedTransform::new(&[
+        (0.0, a),
+        (1.0, b * Mat4::from_scale(Vec3::splat(1.4))),
+    ])
+    .unwrap();
+    let mut rng = Rng::from_u64(77);
+    type Static = fn(&Transform) -> Shape;
+    let cases: [(
+        &str,
+        ShapeKind,
+        &crate::anim::AnimatedTransform,
+        Static,
+        bool,
+    ); 4] = [
+        (
+            "sphere",
+            ShapeKind::Sphere(Sphere {
+                center: Vec3::new(0.1, 0.2, 0.0),
+                radius: 0.7,
+                flip_normals: false,
+            }),
+            &uniform,
+            |t| {
+                Shape::sphere(
+                    t.point(Vec3::new(0.1, 0.2, 0.0)),
+                    0.7 * t.m.x_axis.truncate().length(),
+                    false,
+                )
+                .unwrap()
+            },
+            true,
+        ),
+        (
+            "rectangle",
+            ShapeKind::Mesh(Mesh::rectangle(&Transform::IDENTITY)),
+            &keys,
+            |t| Shape::mesh(Mesh::rectangle(t)).unwrap(),
+            true,
+        ),
+        (
+            "cube",
+            ShapeKind::Mesh(Mesh::cube(&Transform::IDENTITY)),
+            &keys,
+            |t| Shape::mesh(Mesh::cube(t)).unwrap(),
+            false,
+        ),
+        (
+            "disk",
+            ShapeKind::Disk(Disk::new(Transform::IDENTITY, false).unwrap()),
+            &uniform,
+            |t| Shape::new(ShapeKind::Disk(Disk::new(*t, false).unwrap())).unwrap(),
+            true,
+        ),
+    ];
+    for (name, kind, motion, make_static, same_pdf) in cases {
+        let g = Shapes::new(vec![Shape::animated(kind, motion.clone()).unwrap()]);
+        let mut hits = 0;
+        for _ in 0..400 {
+            let time = rng.next_1d() * 1.4 - 0.2;
+            let xf = motion.at(time).unwrap();
+            let st = Shapes::new(vec![make_static(&xf)]);
+            let target = xf.point(Vec3::new(rng.next_1d() - 0.5, rng.next_1d() - 0.5, 0.0));
+            let o = target + 4.0 * warp::square_to_uniform_sphere(rng.next_2d());
+            let ray = Ray {
+                o,
+                d: target - o,
+                time,
+            };
+            let (Some(h), Some(e)) = (
+                g.intersect(&ray, f32::INFINITY),
+                st.intersect(&ray, f32::INFINITY),
+            ) else {
+                assert_eq!(
+                    g.occluded(&ray, f32::INFINITY),
+                    st.occluded(&ray, f32::INFINITY),
+                    "{name}"
+                );
+                continue;
+            };
+            hits += 1;
+            assert!(approx(h.t, e.t, 1e-4), "{name}: t {} vs {}", h.t, e.t);
+            assert!((h.p - e.p).length() < 1e-4, "{name}: p {} vs {}", h.p, e.p);
+            assert!(
+                (h.ng - e.ng).length() < 1e-4,
+                "{name}: ng {} vs {}",
+                h.ng,
+                e.ng
+            );
+            assert!(
+                (h.ns - e.ns).length() < 1e-4,
+                "{name}: ns {} vs {}",
+                h.ns,
+                e.ns
+            );
+            // A static sphere is stored by centre and radius, so its uv frame is the world's;
+            // an animated one turns its uv with it (as Mitsuba's object-space uv).
+            if name != "sphere" {
+                assert!(
+                    (h.uv - e.uv).length() < 1e-4,
+                    "{name}: uv {} vs {}",
+                    h.uv,
+                    e.uv
+                );
+            }
+            assert!(h.offset > 0.0 && h.offset < 1e-3);
+            if same_pdf {
+                let r = o;
+                let (pa, ps) = (
+                    g.shape(0).pdf_direction(r, time, h.p, h.ng),
+                    st.shape(0).pdf_direction(r, time, e.p, e.ng),
+                );
+                assert!(approx(pa, ps, 1e-3), "{name}: pdf {pa} vs {ps}");
+            }
+        }
+        assert!(hits > 100, "{name}: {hits}");
+    }
 }
 
 #[test]

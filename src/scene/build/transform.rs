@@ -29,10 +29,49 @@ impl Builder<'_> {
             let t = self.transform(&key.to_world, &p)?;
             check(&t, &p)?;
             mats.push((key.time, t.m));
+            if i > 0 {
+                self.check_step_turns(&keys[i - 1].to_world, &key.to_world, &p, i)?;
+            }
         }
         AnimatedTransform::new(&mats)
             .map(Motion::Animated)
             .map_err(|e| self.err(format!("{path}.{}", e.location()), e.reason()))
+    }
+
+    /// A `rotate` step animated by its angle, by a half turn or more between two keys, would
+    /// be read from the matrices as the shorter turn the other way (200° looks like −160°):
+    /// refuse it where the two keys' chains line up step by step (same steps, same axis).
+    /// [`AnimatedTransform::new`] refuses what the matrices alone show.
+    fn check_step_turns(
+        &self,
+        prev: &[TransformOp],
+        next: &[TransformOp],
+        path: &str,
+        key: usize,
+    ) -> Result<()> {
+        if prev.len() != next.len() {
+            return Ok(());
+        }
+        for (j, (a, b)) in prev.iter().zip(next).enumerate() {
+            if let (
+                TransformOp::Rotate { axis: a0, angle: x },
+                TransformOp::Rotate { axis: a1, angle: y },
+            ) = (a, b)
+            {
+                let (u, v) = (Vec3::from_array(*a0), Vec3::from_array(*a1));
+                let parallel = u.cross(v).length() <= 1e-6 * u.length() * v.length();
+                let same_sense = u.dot(v) >= 0.0;
+                let turn = if same_sense { y - x } else { y + x };
+                self.check(!parallel || turn.abs() < 180.0, &format!("{path}[{j}].rotate.angle"), || {
+                    format!(
+                        "turns by {}° from keys[{}]; a half turn or more between two keys is ambiguous, add a key in between",
+                        turn.abs(),
+                        key - 1
+                    )
+                })?;
+            }
+        }
+        Ok(())
     }
 
     pub(super) fn transform(&self, ops: &[TransformOp], path: &str) -> Result<Transform> {
