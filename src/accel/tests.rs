@@ -220,3 +220,106 @@ fn geometry_is_send_and_sync() {
     check::<Aggregate>();
     check::<Shape>();
 }
+
+/// Animated shapes (instances beside the static BVH) agree exactly with brute force over every
+/// shape at the ray's time, closest hit and any hit alike; their swept bounds hold them at every
+/// time, so no hit is culled.
+#[test]
+fn instances_match_brute_force_at_each_time() {
+    use crate::anim::AnimatedTransform;
+    use crate::shape::{Sphere, to_object_ray};
+    let mut shapes = random_scene(7, 500);
+    let keys = |a: Mat4, b: Mat4| AnimatedTransform::new(&[(0.0, a), (0.5, b), (1.0, a)]).unwrap();
+    let spin = |deg: f32| Mat4::from_rotation_y(deg.to_radians());
+    shapes.push(
+        Shape::animated(
+            ShapeKind::Mesh(procedural::displaced_sphere(3, 1)),
+            keys(
+                Mat4::from_translation(Vec3::new(-0.5, 0.0, 0.0))
+                    * Mat4::from_scale(Vec3::splat(0.3)),
+                Mat4::from_translation(Vec3::new(0.6, 0.2, 0.1))
+                    * spin(150.0)
+                    * Mat4::from_scale(Vec3::new(0.2, 0.4, 0.3)),
+            ),
+        )
+        .unwrap(),
+    );
+    shapes.push(
+        Shape::animated(
+            ShapeKind::Sphere(Sphere {
+                center: Vec3::new(0.2, 0.0, 0.0),
+                radius: 0.2,
+                flip_normals: false,
+            }),
+            keys(
+                Mat4::IDENTITY,
+                Mat4::from_translation(Vec3::new(0.0, -0.8, 0.3)) * spin(90.0),
+            ),
+        )
+        .unwrap(),
+    );
+    shapes.push(
+        Shape::animated(
+            ShapeKind::Mesh(Mesh::cube(&Transform::IDENTITY)),
+            keys(
+                Mat4::from_scale(Vec3::splat(0.25)),
+                spin(170.0) * Mat4::from_scale(Vec3::new(0.5, 0.1, 0.25)),
+            ),
+        )
+        .unwrap(),
+    );
+    let geo = Aggregate::new(shapes.clone());
+    assert_eq!(geo.instance_count(), 3);
+    let mut rng = Rng::from_u64(5);
+    let (mut hits, mut moving_hits) = (0, 0);
+    for _ in 0..6000 {
+        let (o, d) = random_ray(&mut rng);
+        let time = rng.next_1d() * 1.2 - 0.1;
+        let ray = Ray { o, d, time };
+        let t_max = if rng.next_1d() < 0.3 {
+            0.5 + rng.next_1d()
+        } else {
+            f32::INFINITY
+        };
+        // Brute force: every shape in its own space at the ray's time.
+        let mut want: Option<(f32, u32, u32)> = None;
+        for (si, s) in shapes.iter().enumerate() {
+            let local = match s.motion() {
+                Some(m) => to_object_ray(&m.at_or_nearest(time), &ray),
+                None => ray,
+            };
+            if let Some((t, _, p)) = brute_force(std::slice::from_ref(s), local.o, local.d, t_max) {
+                if want.is_none_or(|w| t < w.0) {
+                    want = Some((t, si as u32, p));
+                }
+            }
+        }
+        let got = geo.intersect(&ray, t_max);
+        assert_eq!(
+            geo.occluded(&ray, t_max),
+            want.is_some(),
+            "occluded, ray {o} {d} at {time}"
+        );
+        match (want, got) {
+            (None, None) => {}
+            (Some((t, s, p)), Some(it)) => {
+                hits += 1;
+                moving_hits += (s as usize >= shapes.len() - 3) as u32;
+                assert_eq!((it.shape, it.prim), (s, p), "ray {o} {d} at {time}");
+                assert_eq!(it.t, t);
+                assert!(
+                    geo.bounds().grow(it.p) == geo.bounds(),
+                    "hit outside the bounds"
+                );
+            }
+            (w, g) => panic!(
+                "ray {o} {d} at {time}: brute force {w:?}, aggregate {:?}",
+                g.map(|i| i.t)
+            ),
+        }
+    }
+    assert!(
+        hits > 1000 && moving_hits > 60,
+        "{hits} hits, {moving_hits} on moving shapes"
+    );
+}
