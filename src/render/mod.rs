@@ -4,12 +4,15 @@
 //! are merged into the film in a fixed order, and passes are added in order, so an image depends
 //! on the seed and the pass schedule only, never on the number of threads.
 
+mod animation;
 mod progress;
 mod settings;
 
+pub use animation::{Animation, frame_seed};
 pub use progress::{Progress, ProgressUnit, Silent};
 pub use settings::{RenderSettings, SamplerType};
 
+use crate::camera::Camera;
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
 use crate::geometry::UVec2;
 use crate::integrator::{PathIntegrator, Stats};
@@ -31,9 +34,11 @@ pub struct RenderOutput {
     pub seconds: f64,
 }
 
-/// Render one pass: samples `[s0, s1)` of every pixel.
+/// Render one pass: samples `[s0, s1)` of every pixel, through `camera` (the scene's, or a copy
+/// with a sequence frame's shutter).
 fn render_pass(
     scene: &Scene,
+    camera: &Camera,
     settings: &RenderSettings,
     film: &Film,
     (s0, s1): (u32, u32),
@@ -48,10 +53,11 @@ fn render_pass(
             let mut stats = Stats::default();
             match settings.sampler {
                 SamplerType::Independent => {
-                    let mut sampler = Independent::new(settings.seed, scene.camera.width);
+                    let mut sampler = Independent::new(settings.sample_seed(), camera.width);
                     let integrator = &settings.integrator;
                     render_tile(
                         scene,
+                        camera,
                         integrator,
                         &mut sampler,
                         &mut tile,
@@ -78,13 +84,13 @@ fn render_pass(
 /// Samples `[s0, s1)` of every pixel of `tile`.
 fn render_tile<S: Sampler>(
     scene: &Scene,
+    cam: &Camera,
     integrator: &PathIntegrator,
     sampler: &mut S,
     tile: &mut FilmTile,
     (s0, s1): (u32, u32),
     stats: &mut Stats,
 ) {
-    let cam = &scene.camera;
     let r = tile.rect();
     for y in r.y0..r.y1 {
         for x in r.x0..r.x1 {
@@ -145,9 +151,21 @@ pub fn load_str(
     Ok((crate::scene::build(&desc, file, base_dir)?, settings))
 }
 
-/// Render `scene` with `opts`, reporting to `progress`.
+/// Render `scene` with `opts`, reporting to `progress`. With an animation, the frame
+/// `opts.frame`: its shutter replaces the sensor's and its seed is `frame_seed(opts.seed, frame)`.
 pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> RenderOutput {
     let start = Instant::now();
+    let framed;
+    let camera = match opts.shutter() {
+        Some((open, close)) => {
+            let mut c = scene.camera.clone();
+            c.shutter_open = open;
+            c.shutter_close = close;
+            framed = c;
+            &framed
+        }
+        None => &scene.camera,
+    };
     let mut film = Film::new(FilmOptions {
         width: scene.camera.width,
         height: scene.camera.height,
@@ -165,7 +183,7 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
     match opts.time_budget {
         None => {
             progress.start(n_tiles, ProgressUnit::Tiles);
-            let (tiles, s) = render_pass(scene, opts, &film, (0, opts.spp), &meter);
+            let (tiles, s) = render_pass(scene, camera, opts, &film, (0, opts.spp), &meter);
             film.merge_tiles(tiles);
             stats += s;
             done = opts.spp;
@@ -181,7 +199,7 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
             while done < opts.spp {
                 let n = chunk.min(opts.spp - done);
                 let t0 = Instant::now();
-                let (tiles, s) = render_pass(scene, opts, &film, (done, done + n), &meter);
+                let (tiles, s) = render_pass(scene, camera, opts, &film, (done, done + n), &meter);
                 film.merge_tiles(tiles);
                 stats += s;
                 done += n;

@@ -4,9 +4,11 @@
 //! A scene file states both the world (`shapes`, `emitters`, `sensor` geometry) and these
 //! settings (`integrator`, `sensor.sampler`, `sensor.film.rfilter`); [`RenderSettings::from_desc`]
 //! reads the latter, with the same located errors as the scene builder, and the command line
-//! overrides them (`--spp`, `--seed`, `--spectral-bands`, `--time-budget`). The next issues add
-//! the sample range, crop window and shutter here.
+//! overrides them (`--spp`, `--seed`, `--spectral-bands`, `--time-budget`, `--frames`). The
+//! `animation` block and the frame to render are here too: a frame's shutter replaces the
+//! sensor's and its seed is derived from `seed` ([`super::frame_seed`]).
 
+use super::Animation;
 use crate::film::Filter;
 use crate::integrator::{PathIntegrator, Strategy};
 use crate::scene::SceneError;
@@ -35,6 +37,12 @@ pub struct RenderSettings {
     pub spectral_bands: u32,
     /// Render progressive passes until this much wall-clock time is spent.
     pub time_budget: Option<Duration>,
+    /// The scene's frame sequence, if it has one.
+    pub animation: Option<Animation>,
+    /// With `animation`: the frame rendered. Its shutter ([`Animation::shutter`]) replaces the
+    /// sensor's and the camera samples are seeded with [`super::frame_seed`]`(seed, frame)`.
+    /// Without `animation` it is ignored and `seed` is used as it is.
+    pub frame: u32,
 }
 
 impl Default for RenderSettings {
@@ -47,11 +55,26 @@ impl Default for RenderSettings {
             filter: Filter::Box,
             spectral_bands: 0,
             time_budget: None,
+            animation: None,
+            frame: 0,
         }
     }
 }
 
 impl RenderSettings {
+    /// The seed the camera samples are drawn with: `seed`, or the frame's own seed in a sequence.
+    pub fn sample_seed(&self) -> u64 {
+        match &self.animation {
+            Some(_) => super::frame_seed(self.seed, self.frame),
+            None => self.seed,
+        }
+    }
+
+    /// The shutter `(open, close)` that replaces the sensor's: the frame's, in a sequence.
+    pub fn shutter(&self) -> Option<(f32, f32)> {
+        self.animation.as_ref().map(|a| a.shutter(self.frame))
+    }
+
     /// The settings a scene description states; errors name `file` and the JSON path.
     pub fn from_desc(desc: &SceneDesc, file: &Path) -> Result<Self, SceneError> {
         let err = |path: &str, msg: String| SceneError::new(file, path, msg);
@@ -108,6 +131,10 @@ impl RenderSettings {
                 }
             }
         };
+        let animation = match &desc.animation {
+            Some(a) => Some(Animation::from_desc(a, file)?),
+            None => None,
+        };
         Ok(Self {
             integrator,
             sampler: match sampler.kind {
@@ -118,6 +145,8 @@ impl RenderSettings {
             filter,
             spectral_bands: 0,
             time_budget: None,
+            animation,
+            frame: 0,
         })
     }
 }

@@ -49,9 +49,10 @@ pub trait Sampler: Send {
     fn next_2d(&mut self) -> Vec2;
 }
 
-/// SplitMix64 finaliser, to decorrelate nearby (pixel, index) pairs before seeding PCG.
+/// SplitMix64 finaliser (a bijection of u64), to decorrelate nearby (pixel, index) pairs before
+/// seeding PCG, and frames of a sequence (`render::frame_seed`).
 #[inline]
-fn mix64(mut z: u64) -> u64 {
+pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
     z ^ (z >> 31)

@@ -72,6 +72,8 @@ impl Builder<'_> {
             bsdfs,
             shapes,
             emitters,
+            // Checked by `render::RenderSettings::from_desc`; parsing filled in its defaults.
+            animation: desc.animation.clone(),
         })
     }
 

@@ -5,8 +5,10 @@
 //! written out), which the Mitsuba converter (`tools/mitsuba_reference.py`) reads.
 //!
 //! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
-//! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`] and [`emitter`].
+//! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`], [`emitter`] and
+//! [`animation`] (frame sequences).
 
+pub mod animation;
 pub mod bsdf;
 pub mod emitter;
 pub mod integrator;
@@ -15,6 +17,7 @@ pub mod shape;
 pub mod spectrum;
 pub mod transform;
 
+pub use animation::*;
 pub use bsdf::*;
 pub use emitter::*;
 pub use integrator::*;
@@ -46,6 +49,9 @@ pub struct SceneDesc {
     /// Emitters that are not attached to a shape (point, directional, constant).
     #[serde(default)]
     pub emitters: Vec<EmitterDesc>,
+    /// The frame sequence; without it the scene is one image with the sensor's shutter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub animation: Option<AnimationDesc>,
 }
 
 // Defaults shared by several parts (serde's `default = "..."` needs a function).
