@@ -201,6 +201,49 @@ impl Image {
         )
     }
 
+    /// The image shrunk to `width × height` (each at most the current size, at least 1) by
+    /// area averaging: an output pixel is the mean of the input over its footprint, partly
+    /// covered pixels weighted by their overlap. Every channel is resampled; metadata is kept.
+    pub fn downscaled(&self, width: usize, height: usize) -> Image {
+        assert!(
+            (1..=self.width).contains(&width) && (1..=self.height).contains(&height),
+            "downscale {}×{} to {width}×{height}",
+            self.width,
+            self.height
+        );
+        let wx = area_weights(self.width, width);
+        let wy = area_weights(self.height, height);
+        let mut out = Image {
+            width,
+            height,
+            channels: Vec::with_capacity(self.channels.len()),
+            metadata: self.metadata.clone(),
+        };
+        for (name, data) in &self.channels {
+            // Rows first (width), then columns (height), in f64.
+            let mut rows = vec![0.0f64; width * self.height];
+            for y in 0..self.height {
+                for (x, taps) in wx.iter().enumerate() {
+                    rows[y * width + x] = taps
+                        .iter()
+                        .map(|&(i, w)| w * data[y * self.width + i] as f64)
+                        .sum();
+                }
+            }
+            let mut v = vec![0.0f32; width * height];
+            for (y, taps) in wy.iter().enumerate() {
+                for x in 0..width {
+                    v[y * width + x] = taps
+                        .iter()
+                        .map(|&(j, w)| w * rows[j * width + x])
+                        .sum::<f64>() as f32;
+                }
+            }
+            out.channels.push((name.clone(), v));
+        }
+        out
+    }
+
     /// Linear sRGB for display: `R, G, B` as they are, or `XYZ_TO_SRGB · (X, Y, Z)`.
     pub fn display_rgb(&self) -> Option<[Vec<f32>; 3]> {
         if let Some([r, g, b]) = self.rgb() {
@@ -209,4 +252,23 @@ impl Image {
         let [x, y, z] = self.channels3(["X", "Y", "Z"])?;
         Some(super::color::xyz_planes_to_srgb(x, y, z))
     }
+}
+
+/// For each of `m` output cells over `n ≥ m` input cells: the input indices it overlaps and
+/// their weights (overlap / footprint), summing to 1.
+fn area_weights(n: usize, m: usize) -> Vec<Vec<(usize, f64)>> {
+    let scale = n as f64 / m as f64;
+    (0..m)
+        .map(|o| {
+            let (lo, hi) = (o as f64 * scale, (o + 1) as f64 * scale);
+            let first = lo.floor() as usize;
+            let last = (hi.ceil() as usize).min(n);
+            (first..last)
+                .filter_map(|i| {
+                    let overlap = hi.min(i as f64 + 1.0) - lo.max(i as f64);
+                    (overlap > 0.0).then_some((i, overlap / scale))
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -167,11 +167,39 @@ pub struct RenderInfo {
     /// Wall-clock render time in seconds.
     pub render_time_s: f64,
     pub scene_file: String,
+    /// The frame of a sequence this render is (scenes with an `animation` block).
+    pub frame: Option<FrameInfo>,
+}
+
+/// What a frame of a sequence records besides [`RenderInfo`]: which frame, the seed its camera
+/// samples were drawn with, and its shutter in scene time. A sequence resumes by reading these
+/// back (`neumann.frame`, `neumann.frameSeed`), so they are the file's identity as a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameInfo {
+    pub frame: u32,
+    /// The seed derived from (seed, frame) (`render::frame_seed`).
+    pub frame_seed: u64,
+    pub fps: f32,
+    pub shutter_open: f32,
+    pub shutter_close: f32,
+}
+
+/// Header attribute keys of a sequence frame.
+pub mod frame_keys {
+    /// int: the frame number.
+    pub const FRAME: &str = "neumann.frame";
+    /// text: the frame's own seed (a u64, as `neumann.seed`).
+    pub const FRAME_SEED: &str = "neumann.frameSeed";
+    /// float: the animation's frames per second.
+    pub const FPS: &str = "neumann.fps";
+    /// float: the frame's shutter interval in scene time.
+    pub const SHUTTER_OPEN: &str = "neumann.shutterOpen";
+    pub const SHUTTER_CLOSE: &str = "neumann.shutterClose";
 }
 
 impl RenderInfo {
     pub fn metadata(&self) -> Vec<(String, MetaValue)> {
-        vec![
+        let mut m = vec![
             ("neumann.spp".into(), MetaValue::int(self.spp as i64)),
             // A u64 fits neither an EXR int nor exactly a double.
             (
@@ -186,7 +214,25 @@ impl RenderInfo {
                 "neumann.sceneFile".into(),
                 MetaValue::Text(self.scene_file.clone()),
             ),
-        ]
+        ];
+        if let Some(f) = &self.frame {
+            // An EXR int (a double for frame numbers beyond i32, see `MetaValue::int`).
+            m.push((frame_keys::FRAME.into(), MetaValue::int(f.frame as i64)));
+            m.push((
+                frame_keys::FRAME_SEED.into(),
+                MetaValue::Text(f.frame_seed.to_string()),
+            ));
+            m.push((frame_keys::FPS.into(), MetaValue::F32(f.fps)));
+            m.push((
+                frame_keys::SHUTTER_OPEN.into(),
+                MetaValue::F32(f.shutter_open),
+            ));
+            m.push((
+                frame_keys::SHUTTER_CLOSE.into(),
+                MetaValue::F32(f.shutter_close),
+            ));
+        }
+        m
     }
 }
 

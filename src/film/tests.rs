@@ -408,6 +408,7 @@ fn exr_round_trip_keeps_channels_and_metadata() {
         seed: u64::MAX - 5,
         render_time_s: 1.25,
         scene_file: "scenes/cornell.json".into(),
+        frame: None,
     };
     let mut metadata = info.metadata();
     metadata.push(("neumann.note".into(), MetaValue::F32(0.5)));
@@ -610,5 +611,60 @@ fn png_preview_is_srgb_encoded_with_exposure() {
     assert_eq!((info.width, info.height), (3, 1));
     // 0.5·2 = 1 → 255; 0.25·2 = 0.5 → 188; 0.0062616 → 0.0724 → 18; clamped; NaN → 0.
     assert_eq!(&buf[..9], &[255, 0, 255, 188, 18, 0, 255, 0, 255]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn downscaling_averages_over_each_footprint() {
+    // 4 → 2: pairs; 3 → 2: cells of 1.5 input pixels, the middle one shared half and half.
+    let mut img = Image::new(4, 3);
+    img.push_channel("R", (0..12).map(|i| i as f32).collect());
+    img.set_meta("neumann.frame", MetaValue::I32(3));
+    let d = img.downscaled(2, 2);
+    assert_eq!((d.width, d.height), (2, 2));
+    let r = d.channel("R").unwrap();
+    // Row footprints [0, 1.5) and [1.5, 3): rows 0 + ½ row 1, ½ row 1 + row 2, over 1.5.
+    let row = |y: f32, x0: f32| 4.0 * y + x0 + 0.5;
+    let expect = [
+        (row(0.0, 0.0) + 0.5 * row(1.0, 0.0)) / 1.5,
+        (row(0.0, 2.0) + 0.5 * row(1.0, 2.0)) / 1.5,
+        (0.5 * row(1.0, 0.0) + row(2.0, 0.0)) / 1.5,
+        (0.5 * row(1.0, 2.0) + row(2.0, 2.0)) / 1.5,
+    ];
+    for (a, b) in r.iter().zip(expect) {
+        assert!((a - b).abs() < 1e-5, "{r:?} vs {expect:?}");
+    }
+    assert_eq!(d.meta("neumann.frame"), Some(&MetaValue::I32(3)));
+    // The same size is the identity; the mean of the whole image is kept at any size.
+    assert_eq!(img.downscaled(4, 3).channel("R"), img.channel("R"));
+    let one = img.downscaled(1, 1);
+    assert!((one.channel("R").unwrap()[0] - 5.5).abs() < 1e-5);
+}
+
+#[test]
+fn apng_frames_and_delay_round_trip() {
+    assert_eq!(png_io::frame_delay(24.0), Ok((1, 24)));
+    assert_eq!(png_io::frame_delay(23.976), Ok((417, 10_000)));
+    assert!(png_io::frame_delay(0.0).is_err() && png_io::frame_delay(0.01).is_err());
+    let dir = temp_dir("apng");
+    let path = dir.join("a.png");
+    let frames: Vec<Vec<u8>> = (0..3u8).map(|i| vec![i * 40; 2 * 2 * 3]).collect();
+    png_io::write_apng(&path, 2, 2, &frames, 12.0).unwrap();
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let actl = reader.info().animation_control.unwrap();
+    assert_eq!((actl.num_frames, actl.num_plays), (3, 0));
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    for f in &frames {
+        reader.next_frame(&mut buf).unwrap();
+        let fc = reader.info().frame_control.unwrap();
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 12));
+        assert_eq!(&buf[..12], &f[..]);
+    }
+    // A frame of the wrong size writes nothing.
+    let bad = [vec![0u8; 12], vec![0u8; 11]];
+    let e = png_io::write_apng(&dir.join("b.png"), 2, 2, &bad, 12.0).unwrap_err();
+    assert!(e.to_string().contains("frame 1"), "{e}");
+    assert_eq!(dir_entries(&dir), vec!["a.png"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
