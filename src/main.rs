@@ -2,9 +2,10 @@
 
 mod app;
 
+use app::frames::{FramePattern, FrameRange};
 use clap::{Parser, Subcommand, ValueEnum};
-use neumann::film::{ExrOptions, OutputColor, RenderInfo};
-use neumann::render::{Progress, RenderSettings, Silent, render};
+use neumann::film::{ExrOptions, FrameInfo, OutputColor, RenderInfo};
+use neumann::render::{Progress, RenderOutput, RenderSettings, Silent, render};
 use neumann::scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -36,9 +37,16 @@ enum Channels {
 struct RenderArgs {
     /// Scene file (JSON).
     scene: PathBuf,
-    /// Output EXR (default: the scene's name with .exr, in the working directory).
-    #[arg(short, long)]
+    /// Output EXR (default: the scene's name with .exr, in the working directory; with --frames,
+    /// NAME_%04d.exr). For a scene with an `animation` block a frame pattern: %d, %4d or %04d
+    /// is the frame number, %% a literal %.
+    #[arg(short, long, value_name = "OUT.exr")]
     output: Option<PathBuf>,
+    /// Render the frames A to B-1 of the scene's `animation` (N: frame N alone), each to -o with
+    /// its number; frames whose EXR is already complete are skipped, so a stopped sequence
+    /// resumes. Without it, an animated scene renders frame 0.
+    #[arg(long, value_name = "A..B")]
+    frames: Option<String>,
     /// Samples per pixel (default: the scene's sampler.sample_count); with --time-budget, the maximum.
     #[arg(long)]
     spp: Option<u32>,
@@ -48,10 +56,10 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Render progressive passes until this many seconds of wall-clock time are spent.
+    /// Render progressive passes until this many seconds of wall-clock time are spent (per frame).
     #[arg(long, value_name = "SECONDS")]
     time_budget: Option<f64>,
-    /// Also write an sRGB PNG preview.
+    /// Also write an sRGB PNG preview (a frame pattern, as -o, for an animated scene).
     #[arg(long, value_name = "OUT.png")]
     preview: Option<PathBuf>,
     /// Colour channels of the EXR.
@@ -78,6 +86,9 @@ struct RenderArgs {
 enum Command {
     /// Render a scene to EXR.
     Render(RenderArgs),
+    /// Write an animated preview (APNG) of a rendered sequence: the frames' EXRs tone-mapped as
+    /// render --preview maps them, optionally shrunk (--width), looping at the scene's fps.
+    Animate(app::animate::AnimateArgs),
     /// Compare a render with a reference (block z-test, mean relative difference).
     Compare(app::compare::CompareArgs),
     /// Compare every scene with its Mitsuba reference; write validation/report.md and PNGs.
@@ -119,6 +130,7 @@ fn main() -> ExitCode {
         match cli.command {
             None => render_default(),
             Some(Command::Render(args)) => run_render(&args),
+            Some(Command::Animate(args)) => app::animate::run(&args).map_err(Failure::user),
             Some(Command::Compare(args)) => app::compare::run(&args)
                 .map_err(Failure::user)
                 .and_then(|ok| {
@@ -160,6 +172,7 @@ fn render_default() -> Result<(), Failure> {
         seed: settings.seed,
         render_time_s: out.seconds,
         scene_file: file.display().to_string(),
+        frame: None,
     };
     let opts = ExrOptions {
         metadata: info.metadata(),
@@ -217,19 +230,18 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             a.exposure
         )));
     }
-    let output = a.output.clone().unwrap_or_else(|| {
-        PathBuf::from(
-            a.scene
-                .file_stem()
-                .map(|s| s.to_os_string())
-                .unwrap_or_else(|| "render".into()),
-        )
-        .with_extension("exr")
-    });
-    check_output_dir(&output)?;
-    if let Some(p) = &a.preview {
-        check_output_dir(p)?;
-    }
+    let range = a
+        .frames
+        .as_deref()
+        .map(|s| FrameRange::parse(s, "--frames"))
+        .transpose()
+        .map_err(Failure::user)?;
+    // The default output: the scene's name (with its frame number in a sequence).
+    let stem = a
+        .scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
     let (sc, settings) = neumann::render::load_file(&a.scene).map_err(Failure::user)?;
     let budget = a.time_budget.map(Duration::from_secs_f64);
     let opts = RenderSettings {
@@ -243,47 +255,162 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         spectral_bands: a.spectral_bands,
         ..settings
     };
-    let seed = opts.seed;
-    let bar = progress_bar::Bar::default();
-    let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
-    let out = match a.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .map_err(|e| Failure::user(format!("cannot start {t} threads: {e}")))?
-            .install(|| render(&sc, &opts, progress)),
-        None => render(&sc, &opts, progress),
+    let pool = match a.threads {
+        Some(t) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| Failure::user(format!("cannot start {t} threads: {e}")))?,
+        ),
+        None => None,
     };
-    if !a.quiet || a.stats {
-        report(&out);
-    }
-    if a.stats {
-        let s = &out.stats;
+    let job = RenderJob {
+        args: a,
+        scene: &sc,
+        settings: opts,
+        pool,
+    };
+    let Some(anim) = job.settings.animation else {
+        if range.is_some() {
+            return Err(Failure::user(format!(
+                "--frames: {} has no `animation` block",
+                a.scene.display()
+            )));
+        }
+        // A single image, as before sequences existed: the names are taken as they are.
+        let output = a
+            .output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{stem}.exr")));
+        check_output_dir(&output)?;
+        if let Some(p) = &a.preview {
+            check_output_dir(p)?;
+        }
+        let bar = progress_bar::Bar::default();
+        let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
+        let out = job.render(&job.settings, progress);
+        job.report(&out);
+        return job.write(&out, &job.settings, &output, a.preview.as_deref());
+    };
+    let (open, close) = (sc.camera.shutter_open, sc.camera.shutter_close);
+    if open != 0.0 || close != 0.0 {
         eprintln!(
-            "neumann: stats: paths {} rays {} shadow rays {}",
-            s.paths, s.rays, s.shadow_rays
+            "neumann: warning: {}: sensor.shutter_open/shutter_close ({open}, {close}) are \
+             replaced by each frame's shutter from the `animation` block",
+            a.scene.display()
         );
     }
-    let info = RenderInfo {
-        spp: out.spp,
-        seed,
-        render_time_s: out.seconds,
-        scene_file: a.scene.display().to_string(),
-    };
-    let exr = ExrOptions {
-        color: match a.channels {
-            Channels::Rgb => OutputColor::Rgb,
-            Channels::Xyz => OutputColor::Xyz,
-        },
-        spectral: a.spectral_bands > 0,
-        variance: a.variance,
-        metadata: info.metadata(),
-    };
-    out.film.write_exr(&output, &exr).map_err(Failure::user)?;
-    if let Some(p) = &a.preview {
-        out.film.write_png(p, a.exposure).map_err(Failure::user)?;
+    let output = a.output.clone().unwrap_or_else(|| {
+        let stem = stem.replace('%', "%%");
+        PathBuf::from(match range {
+            Some(_) => format!("{stem}_%04d.exr"),
+            None => format!("{stem}.exr"),
+        })
+    });
+    let exr = FramePattern::parse(&output, "-o").map_err(Failure::user)?;
+    let preview = a
+        .preview
+        .as_deref()
+        .map(|p| FramePattern::parse(p, "--preview"))
+        .transpose()
+        .map_err(Failure::user)?;
+    match range {
+        Some(range) => app::sequence::run(&job, anim, range, &exr, preview.as_ref()),
+        None => {
+            // Frame 0 as a single image, written as `render` always writes (replacing a file).
+            let (exr, preview) = (exr.path(0), preview.map(|p| p.path(0)));
+            check_output_dir(&exr)?;
+            if let Some(p) = &preview {
+                check_output_dir(p)?;
+            }
+            let bar = progress_bar::Bar::default();
+            let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
+            let out = job.render(&job.settings, progress);
+            job.report(&out);
+            job.write(&out, &job.settings, &exr, preview.as_deref())
+        }
     }
-    Ok(())
+}
+
+/// A loaded scene with the settings and flags of one `render` command: renders frames and
+/// writes their outputs.
+struct RenderJob<'a> {
+    args: &'a RenderArgs,
+    scene: &'a scene::Scene,
+    /// The settings of frame 0 (a sequence sets `frame` for each).
+    settings: RenderSettings,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl RenderJob<'_> {
+    fn render(&self, settings: &RenderSettings, progress: &dyn Progress) -> RenderOutput {
+        match &self.pool {
+            Some(p) => p.install(|| render(self.scene, settings, progress)),
+            None => render(self.scene, settings, progress),
+        }
+    }
+
+    /// The render's speed (unless quiet) and counters (with --stats).
+    fn report(&self, out: &RenderOutput) {
+        if !self.args.quiet || self.args.stats {
+            report(out);
+        }
+        if self.args.stats {
+            let s = &out.stats;
+            eprintln!(
+                "neumann: stats: paths {} rays {} shadow rays {}",
+                s.paths, s.rays, s.shadow_rays
+            );
+        }
+    }
+
+    /// The header attributes of a render with `settings` (a frame's, in a sequence).
+    fn metadata(&self, out: &RenderOutput, settings: &RenderSettings) -> ExrOptions {
+        let info = RenderInfo {
+            spp: out.spp,
+            seed: settings.seed,
+            render_time_s: out.seconds,
+            scene_file: self.args.scene.display().to_string(),
+            frame: settings.animation.map(|a| {
+                let (shutter_open, shutter_close) = a.shutter(settings.frame);
+                FrameInfo {
+                    frame: settings.frame,
+                    frame_seed: settings.sample_seed(),
+                    fps: a.fps,
+                    shutter_open,
+                    shutter_close,
+                }
+            }),
+        };
+        ExrOptions {
+            color: match self.args.channels {
+                Channels::Rgb => OutputColor::Rgb,
+                Channels::Xyz => OutputColor::Xyz,
+            },
+            spectral: self.args.spectral_bands > 0,
+            variance: self.args.variance,
+            metadata: info.metadata(),
+        }
+    }
+
+    /// Writes the preview (if asked for) and then the EXR, each atomically: the EXR comes last,
+    /// so a complete EXR means the frame's outputs are all written.
+    fn write(
+        &self,
+        out: &RenderOutput,
+        settings: &RenderSettings,
+        exr: &Path,
+        preview: Option<&Path>,
+    ) -> Result<(), Failure> {
+        if let Some(p) = preview {
+            out.film
+                .write_png(p, self.args.exposure)
+                .map_err(Failure::user)?;
+        }
+        out.film
+            .write_exr(exr, &self.metadata(out, settings))
+            .map_err(Failure::user)
+    }
 }
 
 /// Fail before rendering if an output cannot be written there.

@@ -43,3 +43,183 @@ impl Progress for Bar {
         }
     }
 }
+
+/// Bar units per frame of a sequence.
+const STEPS: u64 = 1000;
+
+/// The progress of a frame sequence: one bar over all frames to render, labelled "frame i/N",
+/// whose ETA is the whole sequence's. Without a terminal on stderr there is no bar: each frame
+/// logs a line (see [`Sequence::line`]) and a long frame a line every 30 s, with the sequence's
+/// percentage and ETA. Quiet: nothing at all.
+pub struct Sequence {
+    /// Frames to render.
+    n: u32,
+    quiet: bool,
+    start: std::time::Instant,
+    bar: Option<indicatif::ProgressBar>,
+    state: std::sync::Mutex<FrameState>,
+}
+
+struct FrameState {
+    /// Index of the frame being rendered among the `n`, and its number.
+    index: u32,
+    frame: u32,
+    /// Progress within the frame: `pos` of `total` units, counted per tile or set.
+    total: u64,
+    pos: u64,
+    per_tile: bool,
+    last_log: std::time::Instant,
+}
+
+impl Sequence {
+    pub fn new(n: u32, quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(n as u64 * STEPS);
+            let style = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {prefix} {percent}% ETA {eta} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            b.set_style(style);
+            b
+        });
+        let now = std::time::Instant::now();
+        Self {
+            n,
+            quiet,
+            start: now,
+            bar,
+            state: std::sync::Mutex::new(FrameState {
+                index: 0,
+                frame: 0,
+                total: 1,
+                pos: 0,
+                per_tile: true,
+                last_log: now,
+            }),
+        }
+    }
+
+    /// Frame `frame`, the `index`-th (from 0) of the sequence's frames to render, starts.
+    pub fn begin(&self, index: u32, frame: u32) {
+        let mut st = self.state.lock().unwrap();
+        st.index = index;
+        st.frame = frame;
+        st.pos = 0;
+        st.last_log = std::time::Instant::now();
+        if let Some(b) = &self.bar {
+            b.set_prefix(self.label(index, frame));
+            b.set_position(index as u64 * STEPS);
+        }
+    }
+
+    /// "frame i/N (#f)": the i-th of the N frames to render, frame number f.
+    pub fn label(&self, index: u32, frame: u32) -> String {
+        format!("frame {}/{} (#{frame})", index + 1, self.n)
+    }
+
+    /// The fraction of the sequence done and the time left at the rate so far.
+    pub fn done_and_eta(&self) -> (f64, Option<std::time::Duration>) {
+        let st = self.state.lock().unwrap();
+        self.fraction_eta(&st)
+    }
+
+    fn fraction_eta(&self, st: &FrameState) -> (f64, Option<std::time::Duration>) {
+        let within = (st.pos as f64 / st.total as f64).min(1.0);
+        let f = ((st.index as f64 + within) / self.n as f64).min(1.0);
+        let t = self.start.elapsed().as_secs_f64();
+        let eta = (f > 0.0).then(|| std::time::Duration::from_secs_f64(t * (1.0 - f) / f));
+        (f, eta)
+    }
+
+    /// "sequence 40 %, ETA 0:01:10".
+    pub fn summary(&self) -> String {
+        let (f, eta) = self.done_and_eta();
+        summary(f, eta)
+    }
+
+    /// The `index`-th frame is done (its outputs written).
+    pub fn end(&self, index: u32) {
+        let mut st = self.state.lock().unwrap();
+        st.index = index + 1;
+        st.pos = 0;
+        if let Some(b) = &self.bar {
+            b.set_position((index as u64 + 1) * STEPS);
+        }
+    }
+
+    /// A log line on stderr (above the bar if there is one); nothing when quiet.
+    pub fn line(&self, msg: &str) {
+        if self.quiet {
+            return;
+        }
+        match &self.bar {
+            Some(b) => b.println(msg),
+            None => eprintln!("{msg}"),
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish();
+        }
+    }
+
+    fn update(&self, st: &mut FrameState) {
+        match &self.bar {
+            Some(b) => {
+                b.set_position(st.index as u64 * STEPS + st.pos.min(st.total) * STEPS / st.total)
+            }
+            None if !self.quiet && st.last_log.elapsed().as_secs() >= 30 => {
+                st.last_log = std::time::Instant::now();
+                let (f, eta) = self.fraction_eta(st);
+                eprintln!(
+                    "neumann: {}: {:.0} % of the frame; {}",
+                    self.label(st.index, st.frame),
+                    100.0 * (st.pos as f64 / st.total as f64).min(1.0),
+                    summary(f, eta)
+                );
+            }
+            None => {}
+        }
+    }
+}
+
+fn summary(f: f64, eta: Option<std::time::Duration>) -> String {
+    match eta {
+        Some(d) => format!("sequence {:.0} %, ETA {}", 100.0 * f, hms(d)),
+        None => format!("sequence {:.0} %", 100.0 * f),
+    }
+}
+
+/// A duration as H:MM:SS.
+pub fn hms(d: std::time::Duration) -> String {
+    let s = d.as_secs_f64().round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
+impl Progress for Sequence {
+    fn start(&self, total: u64, unit: ProgressUnit) {
+        let mut st = self.state.lock().unwrap();
+        st.total = total.max(1);
+        st.pos = 0;
+        st.per_tile = unit == ProgressUnit::Tiles;
+    }
+
+    fn tile_done(&self, rays_per_second: f64) {
+        let mut st = self.state.lock().unwrap();
+        if st.per_tile {
+            st.pos += 1;
+        }
+        if let Some(b) = &self.bar {
+            b.set_message(format!("{:.2} Mrays/s", rays_per_second / 1e6));
+        }
+        self.update(&mut st);
+    }
+
+    fn set_position(&self, pos: u64) {
+        let mut st = self.state.lock().unwrap();
+        st.pos = pos;
+        self.update(&mut st);
+    }
+}

@@ -2,5 +2,8 @@
 //! the files written by `compare --png` and `validate`. The statistics and the list of validated
 //! scenes are library code (`neumann::compare`), shared with the integration tests.
 
+pub mod animate;
 pub mod compare;
+pub mod frames;
+pub mod sequence;
 pub mod validate;
