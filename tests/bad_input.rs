@@ -276,3 +276,128 @@ fn shutter_closing_before_it_opens() {
         ],
     );
 }
+
+#[test]
+fn bad_animation_block() {
+    for (i, (block, expect)) in [
+        (
+            r#"{ "fps": 24, "frames": 0 }"#,
+            "bad.json: animation.frames: must be >= 1, got 0",
+        ),
+        (
+            r#"{ "fps": 24, "frames": -2 }"#,
+            "bad.json: animation.frames: must be >= 1, got -2",
+        ),
+        (
+            r#"{ "fps": 0, "frames": 4 }"#,
+            "bad.json: animation.fps: must be > 0, got 0",
+        ),
+        (
+            r#"{ "fps": 24, "frames": 4, "shutter_angle": 400 }"#,
+            "bad.json: animation.shutter_angle: must be in [0, 360] degrees, got 400",
+        ),
+        (
+            r#"{ "fps": 24, "frames": 4, "start": -1e40 }"#,
+            "bad.json: animation.start: must be a finite number, got -inf",
+        ),
+        (
+            r#"{ "fps": 24 }"#,
+            "bad.json: animation: missing field `frames`",
+        ),
+        (
+            r#"{ "frames": 3 }"#,
+            "bad.json: animation: missing field `fps`",
+        ),
+        (
+            r#"{ "fps": 24, "frames": 2.5 }"#,
+            "bad.json: animation.frames: invalid type",
+        ),
+        (
+            r#"{ "fps": 24, "frames": 4, "shutter": 90 }"#,
+            "bad.json: animation.shutter: unknown field `shutter`",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let json = GOOD.replacen('{', &format!("{{ \"animation\": {block},"), 1);
+        expect_scene_error(&format!("animation-{i}"), &json, &[expect]);
+    }
+}
+
+#[test]
+fn bad_frame_flags() {
+    let dir = scratch("frame-flags");
+    std::fs::write(dir.join("good.json"), GOOD).unwrap();
+    let anim = GOOD.replacen('{', r#"{ "animation": { "fps": 24, "frames": 3 },"#, 1);
+    std::fs::write(dir.join("anim.json"), anim).unwrap();
+    for (args, expect) in [
+        (
+            &["good.json", "--frames", "0..2"][..],
+            "--frames: good.json has no `animation` block",
+        ),
+        (
+            &["anim.json", "--frames", "0..5"],
+            "--frames: 0..5 is outside the scene's frames 0..3",
+        ),
+        (&["anim.json", "--frames", "3"], "--frames: 3..4 is outside"),
+        (
+            &["anim.json", "--frames", "2..1"],
+            "--frames: the range 2..1 is empty",
+        ),
+        (
+            &["anim.json", "--frames", "x"],
+            "--frames: expected a frame range",
+        ),
+        (
+            &["anim.json", "--frames", "0..2", "-o", "out.exr"],
+            "-o: `out.exr` has no frame number",
+        ),
+        (
+            &[
+                "anim.json",
+                "--frames",
+                "0..2",
+                "-o",
+                "f%d.exr",
+                "--preview",
+                "p.png",
+            ],
+            "--preview: `p.png` has no frame number",
+        ),
+        (
+            &["anim.json", "--frames", "0..2", "-o", "f%d_%02d.exr"],
+            "-o: `f%d_%02d.exr` has two frame numbers",
+        ),
+        (
+            &["anim.json", "-o", "f%s.exr"],
+            "-o: `%s` in `f%s.exr` is not a frame number",
+        ),
+        (
+            &[
+                "anim.json",
+                "--frames",
+                "1",
+                "-o",
+                "f%d.exr",
+                "--preview",
+                "p%x.png",
+            ],
+            "--preview: `%x` in `p%x.png` is not a frame number",
+        ),
+    ] {
+        let mut a = vec!["render", "-q"];
+        a.extend_from_slice(args);
+        let r = neumann(&a, &dir);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(expect), "{args:?}: {}", r.stderr);
+    }
+    let mut left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["anim.json", "good.json"], "nothing may be written");
+}
