@@ -15,7 +15,8 @@
 //! * references into `spectra` replaced by the spectrum (its meaning depends on the role of the
 //!   field using it, so it is written at each use; `spectra` is left empty); BSDFs stay shared
 //!   by id in `bsdfs`, as in the scene file;
-//! * mesh `filename`s as absolute paths.
+//! * mesh `filename`s as absolute paths;
+//! * the `animation` block as parsed (its defaults filled in; checked with the settings).
 //!
 //! Numbers are the `f32` values the renderer uses.
 
