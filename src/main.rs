@@ -383,14 +383,41 @@ impl RenderJob<'_> {
             }),
         };
         ExrOptions {
+            metadata: info.metadata(),
+            ..self.exr_options()
+        }
+    }
+
+    /// The channels the flags ask for (`--channels`, `--spectral-bands`, `--variance`).
+    fn exr_options(&self) -> ExrOptions {
+        ExrOptions {
             color: match self.args.channels {
                 Channels::Rgb => OutputColor::Rgb,
                 Channels::Xyz => OutputColor::Xyz,
             },
             spectral: self.args.spectral_bands > 0,
             variance: self.args.variance,
-            metadata: info.metadata(),
+            metadata: Vec::new(),
         }
+    }
+
+    /// The names of the channels a frame's EXR gets, sorted (as an EXR stores them).
+    fn channel_names(&self) -> Vec<String> {
+        // The film decides the names (spectral bands are named by their centres): ask a 1×1 one.
+        let probe = neumann::film::Film::new(neumann::film::FilmOptions {
+            width: 1,
+            height: 1,
+            filter: self.settings.filter,
+            spectral_bands: self.settings.spectral_bands,
+        });
+        let mut names: Vec<String> = probe
+            .to_image(&self.exr_options())
+            .channel_names()
+            .into_iter()
+            .map(String::from)
+            .collect();
+        names.sort();
+        names
     }
 
     /// Writes the preview (if asked for) and then the EXR, each atomically: the EXR comes last,

@@ -264,6 +264,28 @@ fn what_neumann_did_not_write_for_the_frame_is_refused_before_rendering() {
         // Refused before rendering: no other frame was written.
         assert_eq!(files(&dir.join("out")), ["f0.exr", "s_0002.exr"], "{what}");
     }
+    // The frame itself, but asked for with other channels: not silently mixed into the sequence.
+    let r = neumann(
+        &dir,
+        &[
+            "render",
+            "s.json",
+            "--frames",
+            "0",
+            "-o",
+            "out/f0.exr",
+            "--channels",
+            "xyz",
+        ],
+    );
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(
+            "out/f0.exr: exists with the channels B, G, R, but this render writes X, Y, Z"
+        ),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

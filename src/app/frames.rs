@@ -160,17 +160,20 @@ pub enum Existing {
 }
 
 /// What a complete output of frame `frame` must be.
-pub struct Expected {
+pub struct Expected<'a> {
     pub frame: u32,
     pub width: usize,
     pub height: usize,
     pub frame_seed: u64,
+    /// The channel names this render writes, sorted.
+    pub channels: &'a [String],
 }
 
 /// Whether `path` already holds frame `e.frame`, complete. neumann writes every output to a
 /// temporary file and renames it, so a file under the final name is whole; it is this frame if
-/// it reads as an EXR of the film's size whose `neumann.frame` and `neumann.frameSeed` are the
-/// frame's (the spp and render time may differ: a resumed sequence keeps what it has). Anything
+/// it reads as an EXR of the film's size with this render's channels, whose `neumann.frame` and
+/// `neumann.frameSeed` are the frame's (the spp and render time may differ: a resumed sequence
+/// keeps what it has). Anything
 /// else under the name is an error, so that nothing is overwritten that neumann did not write
 /// for this frame.
 pub fn existing(path: &Path, e: &Expected) -> Result<Existing, String> {
@@ -225,6 +228,16 @@ pub fn existing(path: &Path, e: &Expected) -> Result<Existing, String> {
             frame_keys::FRAME_SEED,
             seed.unwrap_or("missing"),
             e.frame_seed
+        ));
+    }
+    let mut names: Vec<&str> = img.channel_names();
+    names.sort();
+    if names != e.channels {
+        return Err(format!(
+            "{}: exists with the channels {}, but this render writes {}; {remove}",
+            path.display(),
+            names.join(", "),
+            e.channels.join(", ")
         ));
     }
     Ok(Existing::Complete)

@@ -54,6 +54,7 @@ pub fn run(
 
     // Every frame's outputs, checked before anything is rendered or written.
     let cam = &job.scene.camera;
+    let channels = job.channel_names();
     let (mut todo, mut done) = (Vec::new(), Vec::new());
     for number in range.frames() {
         let settings = RenderSettings {
@@ -75,6 +76,7 @@ pub fn run(
             width: cam.width as usize,
             height: cam.height as usize,
             frame_seed: f.settings.sample_seed(),
+            channels: &channels,
         };
         match existing(&f.exr, &expected).map_err(Failure::user)? {
             Existing::Absent => todo.push(f),
