@@ -40,6 +40,8 @@ pub struct ReferenceMeta {
     pub spp: u64,
     pub passes: u64,
     pub bands: Option<u64>,
+    /// The frame of an animated scene's sequence the reference shows (its shutter).
+    pub frame: Option<u32>,
 }
 
 impl ReferenceMeta {
@@ -55,6 +57,10 @@ impl ReferenceMeta {
                 .get("bands")
                 .and_then(|b| b.get("count"))
                 .and_then(|c| c.as_u64()),
+            frame: v
+                .get("frame")
+                .and_then(|f| f.as_u64())
+                .and_then(|f| u32::try_from(f).ok()),
         })
     }
 
@@ -69,8 +75,12 @@ impl ReferenceMeta {
             .bands
             .map(|n| format!(", sum of {n} bands"))
             .unwrap_or_default();
+        let frame = self
+            .frame
+            .map(|f| format!(", frame {f}"))
+            .unwrap_or_default();
         format!(
-            "{} spp, {} passes{bands}, {}",
+            "{} spp, {} passes{bands}{frame}, {}",
             self.spp, self.passes, self.variant
         )
     }
@@ -135,9 +145,18 @@ pub struct Outcome {
 pub fn run(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String> {
     let (sc, settings) = crate::render::load_file(&case.scene).map_err(|e| e.to_string())?;
     let spp = spp.unwrap_or(case.test_spp);
+    // An animated scene is rendered at the reference's frame (its shutter, its frame seed).
+    let frame = case.reference_meta.as_ref().and_then(|m| m.frame);
+    if frame.is_some() && settings.animation.is_none() {
+        return Err(format!(
+            "{}: the reference is of a frame, but the scene has no animation block",
+            case.name
+        ));
+    }
     let settings = RenderSettings {
         spp,
         seed: TEST_SEED,
+        frame: frame.unwrap_or(settings.frame),
         ..settings
     };
     let out = render(&sc, &settings, &Silent);
@@ -230,8 +249,15 @@ mod tests {
             r#"{"variant": "scalar_spectral", "spp": 1024, "passes": 16, "bands": null}"#,
         );
         let m = ReferenceMeta::read(&p).unwrap();
-        assert_eq!(m.bands, None);
+        assert_eq!((m.bands, m.frame), (None, None));
         assert!(m.variance_unreliable());
+        let p = write(
+            "frame.json",
+            r#"{"variant": "llvm_ad_spectral", "spp": 512, "passes": 16, "bands": null, "frame": 12}"#,
+        );
+        let m = ReferenceMeta::read(&p).unwrap();
+        assert_eq!(m.frame, Some(12));
+        assert_eq!(m.describe(), "512 spp, 16 passes, frame 12, llvm_ad_spectral");
         // Not a record of the tool, or not JSON: no metadata, not an error.
         assert_eq!(
             ReferenceMeta::read(&write("other.json", r#"{"spp": 3}"#)),
