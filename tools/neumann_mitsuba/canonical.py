@@ -73,13 +73,16 @@ class Canonical:
         self._candidates = list(binary_candidates(binary, repo))
         self.exe: str | None = None
 
-    def read(self, scene: Path) -> dict:
-        """The canonical form of the scene file `scene`; ConvertError if neumann refuses it."""
+    def read(self, scene: Path, at_time: float | None = None) -> dict:
+        """The canonical form of the scene file `scene`; ConvertError if neumann refuses it.
+        With `at_time`, the static scene at that time (`--at-time`: keys interpolated by
+        neumann, what the self-test checks the tool's own interpolation against)."""
         reasons = []
+        extra = [] if at_time is None else [f"--at-time={at_time!r}"]
         for exe in ([self.exe] if self.exe else self._candidates):
             try:
-                r = subprocess.run([exe, "scene", "--canonical", str(scene)], capture_output=True,
-                                   text=True, timeout=300)
+                r = subprocess.run([exe, "scene", "--canonical", *extra, str(scene)],
+                                   capture_output=True, text=True, timeout=300)
             except (OSError, subprocess.SubprocessError) as e:
                 reasons.append(f"`{exe}` failed: {str(e)[:120]}")
                 continue

@@ -20,6 +20,7 @@ from . import spectra as sp
 from .convert import Converter, Ctx
 from .canonical import ConvertError
 from .render import plan
+from .selftest_anim import check_interpolation
 
 
 def base_scene() -> dict:
@@ -218,6 +219,11 @@ class Runner:
         self.err("scale zero", with_(b, "shapes.0.to_world", [{"scale": [1, 0, 1]}]), "shapes[0].to_world[0].scale", "non-zero")
         self.err("integrator null", with_(b, "integrator", None), "integrator", "null")
         self.err("translate 2", with_(b, "shapes.0.to_world", [{"translate": [0, 0]}]), "shapes[0].to_world[0].translate", "length 3")
+
+        # --- keyed transforms: the tool's interpolation against neumann's (--at-time) ---------
+        n, fails = check_interpolation(self.conv.neumann, self.tmp)
+        self.count += n
+        self.fails += fails
 
         # --- spectra ----------------------------------------------------------------------------
         lams = np.array([360.0, 400.0, 455.5, 500.0, 561.0, 650.0, 700.0, 829.0])
