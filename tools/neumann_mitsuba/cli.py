@@ -51,8 +51,8 @@ def parse_args(argv):
     ap.add_argument("--spp", type=int, default=1024,
                     help="samples per pixel in total over all passes (and bands) (default 1024)")
     ap.add_argument("--passes", type=int, default=None,
-                    help="independent passes, for the variance (default 16; 8 per band for band "
-                         "sums, whose variance also sums over the bands)")
+                    help="independent passes, for the variance (default 16; 8 per band for static "
+                         "band sums, whose variance also sums over the bands)")
     ap.add_argument("--quick", action="store_true",
                     help="CI check: convert, load, render 2 passes x 1 spp (4 bands) into a temp dir")
     ap.add_argument("--check", action="store_true", help="convert and load only, no render")
@@ -74,6 +74,13 @@ def parse_args(argv):
     ap.add_argument("--force-bands", action="store_true",
                     help="render as a band sum even without dispersion (to validate the method)")
     ap.add_argument("--seed", type=int, default=0, help="first seed (passes use consecutive streams)")
+    ap.add_argument("--instants", type=int, default=None,
+                    help="moving scenes (a keyed to_world): shutter instants per pass, one jittered "
+                         "in each of K equal strata (default: one per path per pixel of the pass, "
+                         "spp/passes; --quick 2); see validation/README.md")
+    ap.add_argument("--frame", type=int, default=None,
+                    help="scenes with an `animation` block: the frame whose shutter is averaged "
+                         "(default 0, with a warning); an error for other scenes")
     ap.add_argument("--neumann", default=None,
                     help="neumann binary that reads the scene (`neumann scene --canonical`; "
                          "default: $NEUMANN_BIN, the newer of target/release/neumann and "
@@ -86,12 +93,18 @@ def parse_args(argv):
         a.spp, a.passes = 2, 2
         if a.bands is None:
             a.bands = 4
+        if a.instants is None:
+            a.instants = 2
     if a.bands is None:
         a.bands = 200
     if a.passes is not None and a.passes < 2:
         ap.error("--passes must be >= 2 (the variance needs two passes)")
     if a.spp < 1 or a.bands < 1:
         ap.error("--spp and --bands must be >= 1")
+    if a.instants is not None and a.instants < 1:
+        ap.error("--instants must be >= 1")
+    if a.frame is not None and a.frame < 0:
+        ap.error("--frame must be >= 0")
     if not a.all and not a.scenes and not a.selftest:
         ap.error("give scene files or --all")
     return a
@@ -128,9 +141,12 @@ def main(argv=None) -> int:
     mi, dr = setup_mitsuba(a.variant, a.threads)
     if a.selftest:
         from .selftest import run
-        return run(mi)
+        return run(mi, a.variant)
+
+    from dataclasses import replace
 
     from .convert import Converter
+    from .motion import MovingScene
     from .render import plan, render_reference
 
     files = [Path(f) for f in a.scenes]
@@ -164,27 +180,50 @@ def main(argv=None) -> int:
             for w in c.warnings:
                 print(f"warning: {f}: {w}", file=sys.stderr)
             try:
+                frame = a.frame
+                if frame is None and c.animation():
+                    frame = 0
+                    if not (a.dump or a.check or a.quick):
+                        print(f"warning: {f}: the scene is a sequence (`animation`); rendering "
+                              "frame 0 (--frame F for another)", file=sys.stderr)
+                shutter = c.shutter(frame)
                 if a.dump or a.check:
                     jobs = plan(c, a.bands, a.band_method, a.force_bands)
                     for job in (jobs if a.check else jobs[:1]):
-                        d = c.dict(job.ctx)
+                        if c.animated():
+                            # The scene at the shutter's opening; --check also moves it to the
+                            # closing through Mitsuba's parameters, as a reference render does.
+                            ctx = replace(job.ctx, time=shutter[0])
+                            if a.check:
+                                MovingScene(mi, c, job.ctx, shutter[0]).set_time(shutter[1])
+                        else:
+                            ctx = job.ctx
+                        d = c.dict(ctx)
                         if a.dump:
-                            print(f"# {f} ({job.label})")
+                            label = job.label + (f", t = {shutter[0]:g}" if c.animated() else "")
+                            print(f"# {f} ({label})")
                             print(json.dumps(d, indent=1, default=_jsonable))
                         if a.check:
                             mi.load_dict(d)
                     if a.check:
-                        print(f"{f}: ok ({len(jobs)} Mitsuba scene{'s' if len(jobs) > 1 else ''})")
+                        moving = f", moving: {len(c.moves)} keyed" if c.animated() else ""
+                        print(f"{f}: ok ({len(jobs)} Mitsuba scene{'s' if len(jobs) > 1 else ''}{moving})")
                     continue
                 t0 = time.perf_counter()
                 banded = c.needs_bands() or a.force_bands
-                passes = a.passes or (8 if banded else 16)
+                # A band sum's variance sums the bands' (N*(P-1) degrees of freedom); a moving
+                # one's comes from its P pass sums (P-1), as a plain scene's.
+                passes = a.passes or (8 if banded and not c.animated() else 16)
                 meta = render_reference(c, mi, dr, spp=a.spp, passes=passes, n_bands=a.bands,
                                         band_method=a.band_method, force_bands=a.force_bands,
                                         seed=a.seed, variant=a.variant, out_dir=out,
-                                        extra_warnings=variant_notes)
+                                        extra_warnings=variant_notes,
+                                        instants_requested=a.instants, frame=frame)
+                mo = meta["motion"]
+                moving = (f" ({mo['instants_per_pass']} instants per pass of the shutter "
+                          f"[{mo['shutter'][0]:g}, {mo['shutter'][1]:g}])") if mo else ""
                 print(f"{f}: wrote {out / (c.name + '.exr')} (+ .var.exr, .json): "
-                      f"{meta['spp']} spp, {meta['passes']} passes, render {meta['render_time_s']} s, "
+                      f"{meta['spp']} spp, {meta['passes']} passes{moving}, render {meta['render_time_s']} s, "
                       f"{meta['paths_per_s']} paths/s, total {time.perf_counter() - t0:.1f} s")
             except ConvertError as e:
                 print(f"error: {f}: {e}", file=sys.stderr)

@@ -9,9 +9,12 @@ render what neumann does. The conventions it must respect are in docs/convention
 repository root); the comments cite its sections (§).
 
 Some scenes need several Mitsuba renders combined (a dispersive glass is the sum of narrow-band
-renders; motion blur, later, the average over shutter instants). So the converter builds a
+renders; a moving scene the average over shutter instants). So the converter builds a
 *template*: a dict whose job-dependent leaves are `Deferred`, resolved per `Ctx` by
-`instantiate`; `render.plan` lists the renders of a reference. See validation/README.md.
+`instantiate`; `render.plan` lists the renders of a reference. A keyed `to_world` becomes a
+leaf resolved at `Ctx.time` with neumann's interpolation (anim.py) and a `Move`, through which
+motion.py moves an already loaded Mitsuba scene from instant to instant. See
+validation/README.md.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from . import anim
 from . import spectra as sp
 from .canonical import REPO, Canonical, ConvertError
 
@@ -44,7 +48,10 @@ class Ctx:
     """What one Mitsuba render of a reference represents."""
     band: sp.Band | None = None  # restrict to this wavelength band (dispersion)
     band_method: str = "srf"     # "srf": sensor response = band; "emission": emitters x band
-    # time: float | None = None  # motion blur (a later issue): the shutter instant
+    time: float | None = None    # the instant of a moving scene (scene time)
+    # A keyed mesh (cube, obj, ply) in object space (to_world identity), as motion.py loads it
+    # before writing its vertices at each instant; otherwise placed at `time`.
+    meshes_object_space: bool = False
 
 
 class Deferred:
@@ -125,6 +132,48 @@ def is_affine_rigid(m: np.ndarray, tol: float = 1e-3) -> bool:
     return bool(np.all(np.abs(a @ a.T - np.eye(3)) <= tol))
 
 
+@dataclass
+class Move:
+    """A keyed `to_world` of the scene: the Mitsuba object `obj` (its key in the dict) of kind
+    `sensor`, `sphere` (`local` = (center, radius)), `placed` (rectangle, disk), `mesh` (cube,
+    obj, ply), `point` (`local` = object-space position) or `directional` (`local` = object-space
+    direction), placed by `placement` (anim.Placement) at each time."""
+    obj: str
+    kind: str
+    path: str
+    placement: Any
+    local: Any = None
+
+
+def _need_time(ctx: Ctx, path: str) -> float:
+    if ctx.time is None:
+        raise ConvertError(path, "a keyed to_world needs an instant (this scene is rendered as an "
+                                 "average over shutter instants)")
+    return ctx.time
+
+
+def sphere_matrix(m: np.ndarray, center, radius) -> np.ndarray:
+    """Mitsuba's sphere `to_world` parameter: to_world · translate(center) · scale(radius)."""
+    out = np.array(m, dtype=np.float64).copy()
+    out[:3, 3] = m[:3, :3] @ np.asarray(center, dtype=np.float64) + m[:3, 3]
+    out[:3, :3] = m[:3, :3] * float(radius)
+    return out
+
+
+def directional_frame(d) -> np.ndarray:
+    """A rotation whose z axis is the unit direction `d` (Mitsuba's directional emitter reads
+    only `to_world · (0, 0, 1)`)."""
+    d = np.asarray(d, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    helper = np.array([1.0, 0, 0]) if abs(d[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(helper, d)
+    x /= np.linalg.norm(x)
+    y = np.cross(d, x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2] = x, y, d
+    return m
+
+
 # ------------------------------------------------------------------------------------------------
 
 
@@ -142,6 +191,30 @@ class Conversion:
     warnings: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     canonical: dict = field(default_factory=dict)        # what neumann read (`scene --canonical`)
+    moves: list[Move] = field(default_factory=list)      # the keyed to_worlds
+
+    def animated(self) -> bool:
+        """Something moves: the reference is an average over shutter instants."""
+        return bool(self.moves)
+
+    def animation(self) -> dict | None:
+        """The scene's top-level `animation` block (a sequence of frames), if any."""
+        return self.canonical.get("animation")
+
+    def shutter(self, frame: int | None = None) -> tuple[float, float]:
+        """The shutter [open, close] in scene time: frame `frame` of the `animation` block
+        (opening at start + f/fps for shutter_angle/360/fps), else the sensor's."""
+        a = self.animation()
+        if frame is not None:
+            if not a:
+                raise ConvertError("animation", f"--frame {frame} given, but the scene has no "
+                                                "`animation` block (its shutter is the sensor's)")
+            if not 0 <= frame < a["frames"]:
+                raise ConvertError("animation.frames", f"frame {frame} is outside 0..{a['frames'] - 1}")
+            t0 = a["start"] + frame / a["fps"]
+            return t0, t0 + a["shutter_angle"] / 360.0 / a["fps"]
+        s = self.canonical["sensor"]
+        return float(s["shutter_open"]), float(s["shutter_close"])
 
     @property
     def name(self) -> str:
@@ -155,6 +228,14 @@ class Conversion:
             raise ConvertError(self.dispersive[0], "a dispersive IOR needs a wavelength band "
                                                    "(this scene is rendered as a sum of bands)")
         return instantiate(self.template, ctx)
+
+
+def path_key(path: str) -> str:
+    """The dict key of the Mitsuba object of a canonical JSON path (`shapes[3]` -> `shape_003`)."""
+    if path == "sensor":
+        return "sensor"
+    kind, idx = path.rstrip("]").split("[")
+    return f"{kind[:-1]}_{int(idx):03d}"
 
 
 class Converter:
@@ -186,6 +267,7 @@ class Converter:
         self.glasses: list = []
         self.emit: list[str] = []
         self.warnings: list[str] = []
+        self.moves: list[Move] = []
         self.notes = [f"scene read through `{self.neumann.exe} scene --canonical` (defaults, "
                       "presets and transforms as neumann resolves them)"]
 
@@ -196,13 +278,14 @@ class Converter:
         for bid, b in scene.get("bsdfs", {}).items():
             out[self.bsdf_key(bid)] = self.bsdf(b, f"bsdfs.{bid}")
         for i, s in enumerate(scene["shapes"]):
-            out[f"shape_{i:03d}"] = self.shape(s, f"shapes[{i}]")
+            out[path_key(f"shapes[{i}]")] = self.shape(s, f"shapes[{i}]")
         for i, e in enumerate(scene["emitters"]):
-            out[f"emitter_{i:03d}"] = self.emitter(e, f"emitters[{i}]")
+            out[path_key(f"emitters[{i}]")] = self.emitter(e, f"emitters[{i}]")
 
         film, sampler = sensor["film"], sensor["sampler"]
         return Conversion(path, out, film["width"], film["height"], sampler["sample_count"],
-                          self.disp, self.glasses, self.emit, self.warnings, self.notes, scene)
+                          self.disp, self.glasses, self.emit, self.warnings, self.notes, scene,
+                          self.moves)
 
     # --------------------------------------------------------------------------------------------
     # spectra
@@ -257,16 +340,20 @@ class Converter:
 
     def sensor(self, v: dict, path: str) -> dict:
         d: dict[str, Any] = {"type": v["type"], "fov": float(v["fov"]), "fov_axis": v["fov_axis"]}
-        tw = self.transform(v["to_world"])
-        if not is_affine_rigid(np.array(tw.matrix)):
-            # neumann allows a shear without scale; Mitsuba forbids both (§9.3).
-            raise ConvertError(f"{path}.to_world", "Mitsuba forbids scale or shear in a camera's to_world")
-        d["to_world"] = tw
+
+        def rigid(m, p):
+            if not is_affine_rigid(m):
+                # neumann allows a shear without scale; Mitsuba forbids both (§9.3).
+                raise ConvertError(p, "Mitsuba forbids scale or shear in a camera's to_world")
+        d["to_world"] = self.placed(v["to_world"], f"{path}.to_world", "sensor", "sensor", check=rigid)
         d["near_clip"] = float(v["near_clip"])
         d["far_clip"] = float(v["far_clip"])
-        # Mitsuba's sensor has the same box shutter; with nothing animated it changes nothing.
-        d["shutter_open"] = float(v["shutter_open"])
-        d["shutter_close"] = float(v["shutter_close"])
+        # Mitsuba's sensor has the same box shutter; with nothing animated it changes nothing
+        # (but which random numbers are drawn). Mitsuba moves nothing in time: a moving scene is
+        # rendered as static scenes at instants, each with its shutter closed at the instant
+        # it was loaded at (as `neumann scene --canonical --at-time`), so no time is drawn.
+        for key in ("shutter_open", "shutter_close"):
+            d[key] = Deferred(lambda ctx, x=float(v[key]): x if ctx.time is None else float(ctx.time))
         if v["type"] == "thinlens":
             d["aperture_radius"] = float(v["aperture_radius"])
             d["focus_distance"] = float(v["focus_distance"])
@@ -306,6 +393,27 @@ class Converter:
         """A canonical `to_world`: one row-major matrix, neumann's product of the scene's chain."""
         (step,) = chain
         return self.mi.ScalarTransform4f(step["matrix"])
+
+    def placed(self, tw, path: str, obj: str, kind: str, check=None, local=None,
+               value=None, static=None) -> Any:
+        """The Mitsuba value of a `to_world`. Static: `static` if given (the canonical form has
+        applied the placement), else the transform. Keyed: a `Deferred` giving `value(matrix at
+        Ctx.time)` (default: the transform), and a `Move` for motion.py. `check(matrix, path)`
+        is run on the static matrix, or on each key's."""
+        if not anim.is_keyed(tw):
+            if check:
+                check(anim.matrix_of(tw), path)
+            return static if static is not None else self.transform(tw)
+        for j, key in enumerate(tw["keys"]):
+            if check:
+                check(anim.matrix_of(key["to_world"]), f"{path}.keys[{j}].to_world")
+        value = value or (lambda m: self.mi.ScalarTransform4f(m))
+        pl = anim.Placement(tw)
+        self.moves.append(Move(obj, kind, path, pl, local))
+        if kind == "mesh":
+            return Deferred(lambda ctx: self.mi.ScalarTransform4f() if ctx.meshes_object_space
+                            else value(pl.at(_need_time(ctx, path))))
+        return Deferred(lambda ctx: value(pl.at(_need_time(ctx, path))))
 
     # --------------------------------------------------------------------------------------------
     # BSDFs
@@ -374,18 +482,21 @@ class Converter:
     def shape(self, v: dict, path: str) -> dict:
         ty = v["type"]
         d: dict[str, Any] = {"type": ty}
-        tw = self.transform(v["to_world"])
+        obj = path_key(path)
+        check = None
         if ty == "sphere":
             d["center"] = [float(x) for x in v["center"]]
             d["radius"] = float(v["radius"])
-            a = np.array(tw.matrix, dtype=np.float64)[:3, :3]
-            g = a.T @ a
-            s2 = np.trace(g) / 3
-            if not np.all(np.abs(g - s2 * np.eye(3)) <= 1e-5 * s2) or np.linalg.det(a) <= 0:
-                # neumann's sphere stays a sphere; Mitsuba only warns, then uses the x-axis
-                # radius (or flips the normals for a mirroring transform).
-                raise ConvertError(f"{path}.to_world", "a sphere's to_world must be a rotation, uniform "
-                                                       "positive scale and translation (Mitsuba cannot do ellipsoids)")
+
+            def check(m, p):
+                a = m[:3, :3]
+                g = a.T @ a
+                s2 = np.trace(g) / 3
+                if not np.all(np.abs(g - s2 * np.eye(3)) <= 1e-5 * s2) or np.linalg.det(a) <= 0:
+                    # neumann's sphere stays a sphere; Mitsuba only warns, then uses the x-axis
+                    # radius (or flips the normals for a mirroring transform).
+                    raise ConvertError(p, "a sphere's to_world must be a rotation, uniform positive "
+                                          "scale and translation (Mitsuba cannot do ellipsoids)")
         elif ty in ("obj", "ply"):
             d["filename"] = v["filename"]  # absolute in the canonical form
             # Passed as neumann has them (both follow Mitsuba: smooth angle-weighted vertex
@@ -393,7 +504,9 @@ class Converter:
             d["face_normals"] = v["face_normals"]
             # Explicit: neumann's default is true for both formats, Mitsuba's ply default false.
             d["flip_tex_coords"] = v["flip_tex_coords"]
-        d["to_world"] = tw
+        kind = {"sphere": "sphere", "rectangle": "placed", "disk": "placed"}.get(ty, "mesh")
+        local = (d["center"], d["radius"]) if ty == "sphere" else None
+        d["to_world"] = self.placed(v["to_world"], f"{path}.to_world", obj, kind, check, local)
         d["flip_normals"] = v["flip_normals"]
         d["bsdf"] = self.bsdf_ref(v["bsdf"], f"{path}.bsdf")
         if "emitter" in v:
@@ -403,10 +516,23 @@ class Converter:
 
     def emitter(self, v: dict, path: str) -> dict:
         ty = v["type"]
+        obj = path_key(path)
+        tw = v.get("to_world", [])
+        # The canonical form applies a static placement (`to_world` []); a keyed one places the
+        # object-space position or direction at each instant.
+        fixed = anim.matrix_of(tw) if tw and not anim.is_keyed(tw) else None
         if ty == "point":
-            return {"type": "point", "position": [float(x) for x in v["position"]],
+            p = [float(x) for x in v["position"]]
+            place = lambda m: [float(x) for x in anim.apply_point(m, p)]  # noqa: E731
+            pos = self.placed(tw, f"{path}.to_world", obj, "point", local=p, value=place,
+                              static=p if fixed is None else place(fixed))
+            return {"type": "point", "position": pos,
                     "intensity": self.spectrum(v["intensity"], f"{path}.intensity", EMITTER)}
         if ty == "directional":
-            return {"type": "directional", "direction": [float(x) for x in v["direction"]],
+            dd = [float(x) for x in v["direction"]]
+            turn = lambda m: [float(x) for x in anim.apply_direction(m, dd)]  # noqa: E731
+            dirn = self.placed(tw, f"{path}.to_world", obj, "directional", local=dd, value=turn,
+                               static=dd if fixed is None else turn(fixed))
+            return {"type": "directional", "direction": dirn,
                     "irradiance": self.spectrum(v["irradiance"], f"{path}.irradiance", EMITTER)}
         return {"type": "constant", "radiance": self.spectrum(v["radiance"], f"{path}.radiance", EMITTER)}

@@ -20,7 +20,7 @@ from . import spectra as sp
 from .convert import Converter, Ctx
 from .canonical import ConvertError
 from .render import plan
-from .selftest_anim import check_interpolation
+from .selftest_anim import check_interpolation, check_motion
 
 
 def base_scene() -> dict:
@@ -49,8 +49,9 @@ def with_(scene: dict, path: str, value) -> dict:
 
 
 class Runner:
-    def __init__(self, mi):
+    def __init__(self, mi, variant: str = "scalar_spectral"):
         self.mi = mi
+        self.variant = variant
         self.tmp = Path(tempfile.mkdtemp(prefix="nm_selftest_"))
         self.conv = Converter(mi)
         self.fails = []
@@ -224,6 +225,7 @@ class Runner:
         n, fails = check_interpolation(self.conv.neumann, self.tmp)
         self.count += n
         self.fails += fails
+        check_motion(self)
 
         # --- spectra ----------------------------------------------------------------------------
         lams = np.array([360.0, 400.0, 455.5, 500.0, 561.0, 650.0, 700.0, 829.0])
@@ -465,5 +467,5 @@ class Runner:
         return 1 if self.fails else 0
 
 
-def run(mi) -> int:
-    return Runner(mi).run()
+def run(mi, variant: str = "scalar_spectral") -> int:
+    return Runner(mi, variant).run()

@@ -209,3 +209,195 @@ def _keyed(c: dict):
     for obj in [c["sensor"]] + c["shapes"] + c["emitters"]:
         if anim.is_keyed(obj.get("to_world")):
             yield obj["to_world"]
+
+
+# ------------------------------------------------------------------------------------------------
+# The converter and the Mitsuba side of moving scenes
+
+
+def _params_close(a, b) -> float:
+    a = np.array(a.matrix if hasattr(a, "matrix") else a, dtype=np.float64).ravel()
+    b = np.array(b.matrix if hasattr(b, "matrix") else b, dtype=np.float64).ravel()
+    if a.shape != b.shape:
+        return math.inf
+    return float(np.max(np.abs(a - b), initial=0.0) / max(1.0, float(np.max(np.abs(b), initial=0.0))))
+
+
+def edge_scene(width: int = 16) -> tuple[dict, np.ndarray]:
+    """A lit rectangle (radiance 1) whose left edge moves across a black view at constant
+    speed during the shutter, seen by a pinhole (max_depth 1). Returns the scene and each pixel
+    column's expected fraction of the shutter × pixel it is covered (time and area average)."""
+    dist, fov = 4.0, 40.0
+    half = dist * math.tan(math.radians(fov) / 2)  # the view spans x in [-half, half] at z = 0
+    # The rectangle spans x in [c - w, c + w]: its right edge sweeps [-0.75, 0.75]·half, its
+    # left edge stays out of view, so the first column is covered at every instant.
+    c0, c1, w = -3.75 * half, -2.25 * half, 3.0 * half
+    scene = {
+        "integrator": {"type": "path", "max_depth": 1},
+        "sensor": {"type": "perspective", "fov": fov, "shutter_open": 0.0, "shutter_close": 1.0,
+                   "to_world": [{"look_at": {"origin": [0, 0, dist], "target": [0, 0, 0], "up": [0, 1, 0]}}],
+                   "film": {"width": width, "height": 2}},
+        "shapes": [{"type": "rectangle", "emitter": {"type": "area", "radiance": 1.0},
+                    "to_world": {"keys": [
+                        {"time": 0.0, "to_world": [{"translate": [c0, 0, 0]}, {"scale": [w, 10, 1]}]},
+                        {"time": 1.0, "to_world": [{"translate": [c1, 0, 0]}, {"scale": [w, 10, 1]}]}]}}],
+    }
+    edges = np.linspace(-half, half, width + 1)
+    t = (np.arange(20000) + 0.5) / 20000
+    lo, hi = (c0 + (c1 - c0) * t - w)[:, None], (c0 + (c1 - c0) * t + w)[:, None]
+    cover = np.clip(np.minimum(hi, edges[1:]) - np.maximum(lo, edges[:-1]), 0, None) / np.diff(edges)
+    return scene, cover.mean(0)
+
+
+def check_motion(r) -> None:
+    """`r`: the selftest Runner (mi, conv, tmp, expect, ok, err)."""
+    from dataclasses import replace
+
+    from .canonical import ConvertError
+    from .convert import Conversion, Ctx
+    from .motion import MovingScene, instants
+
+    mi = r.mi
+    rng = np.random.default_rng(11)
+    scene = random_keyed_scene(rng)
+    c = r.convert(scene)
+    r.expect("moves", [m.path for m in c.moves] == [
+        "sensor.to_world", "shapes[0].to_world", "shapes[1].to_world", "shapes[2].to_world",
+        "shapes[3].to_world", "shapes[4].to_world", "emitters[0].to_world", "emitters[1].to_world"],
+        str([m.path for m in c.moves]))
+    r.count += 1
+    try:
+        c.dict(Ctx())
+        r.fails.append("a keyed scene converted without an instant")
+    except ConvertError as e:
+        if e.path != "sensor.to_world":
+            r.fails.append(f"keyed scene without instant: error at {e.path}")
+
+    # The template at t, and the loaded scene moved to t, equal the static scene at t.
+    ms = MovingScene(mi, c, Ctx(), 0.0)
+    for t in (-0.5, 0.3, 1.2, 2.5):
+        st = r.conv.convert_canonical(anim.scene_at(c.canonical, t), r.tmp / "scene.json")
+        want = st.dict()
+        got = c.dict(Ctx(time=t))
+        for key in want:
+            if isinstance(want[key], dict) and "to_world" in want[key]:
+                d = _params_close(got[key]["to_world"], want[key]["to_world"])
+                r.expect(f"template {key} at {t}", d < 1e-6, f"{d:.2e}")
+        for key in ("position", "direction"):
+            for e in ("emitter_000", "emitter_001"):
+                if key in want[e]:
+                    r.expect(f"template {e}.{key} at {t}", np.allclose(got[e][key], want[e][key], atol=1e-6))
+        ms.set_time(t)
+        fresh = mi.traverse(mi.load_dict(want, optimize=False))
+        for k in ms.values_at(t):
+            if k == "emitter_001.to_world":  # only its z axis (the direction) matters
+                a = np.array(ms.params[k].matrix, dtype=np.float64).reshape(4, 4)[:3, 2]
+                b = np.array(fresh[k].matrix, dtype=np.float64).reshape(4, 4)[:3, 2]
+                d = float(np.max(np.abs(a - b)))
+            else:
+                d = _params_close(ms.params[k], fresh[k])
+            r.expect(f"moved {k} at {t}", d < 1e-6, f"differs from a scene loaded at t by {d:.2e}")
+
+    # Moving a loaded scene renders what loading the scene at that time renders.
+    small = copy_scene_small(scene)
+    cs = r.convert(small)
+    ms = MovingScene(mi, cs, Ctx(), 0.0)
+    for t in (0.2, 0.9):
+        ms.set_time(t)
+        a = np.array(mi.render(ms.scene, spp=16, seed=5), dtype=np.float64)
+        st = r.conv.convert_canonical(anim.scene_at(cs.canonical, t), r.tmp / "scene.json")
+        b = np.array(mi.render(mi.load_dict(st.dict(), optimize=False), spp=16, seed=5), dtype=np.float64)
+        # (The same random numbers meet the same geometry, up to f32 rounding.)
+        r.expect(f"moved render at {t}", abs(a.mean() - b.mean()) <= 1e-5 * b.mean()
+                 and np.mean(np.abs(a - b) > 1e-4 * max(b.max(), 1e-9)) < 0.01,
+                 f"means {a.mean():.7g} vs {b.mean():.7g}")
+
+    # Instants: one in each stratum, new per seed, reproducible; a closed shutter is one instant.
+    ts = instants(7, 8, (1.0, 3.0))
+    r.expect("instants strata", all(1.0 + i * 0.25 <= x < 1.0 + (i + 1) * 0.25 for i, x in enumerate(ts)), str(ts))
+    r.expect("instants seeded", ts == instants(7, 8, (1.0, 3.0)) and ts != instants(8, 8, (1.0, 3.0)))
+    r.expect("closed shutter", instants(3, 2, (0.5, 0.5)) == [0.5, 0.5])
+    g = instants(7, 4, (0.0, 1.0), groups=5)
+    flat = sorted(x for grp in g for x in grp)
+    r.expect("instants dealt to groups", len(g) == 5 and all(len(x) == 4 for x in g)
+             and all(i / 20 <= x < (i + 1) / 20 for i, x in enumerate(flat))
+             and g != [flat[i * 4:(i + 1) * 4] for i in range(5)], str(g))
+
+    # The shutter: the sensor's, or frame f of an `animation` block.
+    conv = Conversion(r.tmp / "x.json", {}, 1, 1, 1, canonical={
+        "sensor": {"shutter_open": 0.25, "shutter_close": 0.5},
+        "animation": {"fps": 24, "frames": 48, "shutter_angle": 180, "start": 1.0}})
+    r.expect("frame shutter", np.allclose(conv.shutter(12), (1.5, 1.5 + 1 / 48)), str(conv.shutter(12)))
+    r.expect("sensor shutter", conv.shutter() == (0.25, 0.5))
+    for frame, path in ((48, "animation.frames"),):
+        r.count += 1
+        try:
+            conv.shutter(frame)
+            r.fails.append("frame out of range accepted")
+        except ConvertError as e:
+            if e.path != path:
+                r.fails.append(f"frame out of range: error at {e.path}")
+    conv.canonical.pop("animation")
+    r.count += 1
+    try:
+        conv.shutter(0)
+        r.fails.append("--frame accepted without an animation block")
+    except ConvertError as e:
+        if e.path != "animation":
+            r.fails.append(f"--frame without animation: error at {e.path}")
+
+    # Keys obey the static rules of their object (neumann's and the converter's).
+    cam_shear = {"keys": [{"time": 0, "to_world": []},
+                          {"time": 1, "to_world": [{"matrix": [1, 0.2, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}]}]}
+    b = {"sensor": {"type": "perspective", "fov": 40, "film": {"width": 8, "height": 8}, "to_world": cam_shear},
+         "shapes": [{"type": "rectangle"}]}
+    r.err("keyed camera shear", b, "sensor.to_world.keys[1].to_world", "scale")
+    sph = {"keys": [{"time": 0, "to_world": []}, {"time": 1, "to_world": [{"scale": [1, 2, 1]}]}]}
+    r.err("keyed sphere ellipsoid", {"sensor": b["sensor"] | {"to_world": []}, "shapes": [{"type": "sphere", "to_world": sph}]},
+          "shapes[0].to_world.keys[1].to_world", "uniform scale")
+
+    # The whole reference path: a moving edge averages into the predicted ramp (plain, and as a
+    # band sum whose bands share the stratification of the shutter).
+    scene, cover = edge_scene()
+    (r.tmp / "edge.json").write_text(json.dumps(scene))
+    ce = r.conv.convert_file(r.tmp / "edge.json")
+    for bands in (None, 3):
+        edge_ramp(r, ce, cover, bands)
+
+
+def edge_ramp(r, ce, cover, bands):
+    import drjit as dr
+
+    from .render import render_reference
+    mi = r.mi
+    out = r.tmp / f"edge{bands}"
+    meta = render_reference(ce, mi, dr, spp=128, passes=8, n_bands=bands or 1, band_method="srf",
+                            force_bands=bands is not None, seed=0, variant=r.variant, out_dir=out,
+                            log=lambda *_: None)
+    img = np.array(mi.Bitmap(str(out / "edge.exr")), dtype=np.float64)
+    var = np.array(mi.Bitmap(str(out / "edge.var.exr")), dtype=np.float64)
+    # Column means (2 rows) against the coverage times the always-covered first column.
+    col, cvar = img.mean(0), var.mean(0) / 2
+    pred = cover[:, None] * col[0][None, :]
+    part = (cover > 0.02) & (cover < 0.98)
+    z = (col - pred)[part] / np.sqrt(cvar[part] + cvar[0] * cover[part, None] ** 2)
+    mo = meta["motion"]
+    if bands:
+        r.expect("edge bands: one instant per path", mo["instants_per_pass"] == 6
+                 and meta["bands"]["count"] == 3 and "band sums" in meta["variance"]["estimator"], str(meta))
+    else:
+        r.expect("edge: one instant per path", mo["instants_per_pass"] == 16 and mo["spp_per_instant"] == 1
+                 and meta["spp"] == 128 and len(mo["pass_instants"]) == 8, str(mo))
+    r.expect("edge: partly covered columns", part.sum() >= 8, str(cover))
+    r.expect(f"edge ramp{' (bands)' if bands else ''}", np.max(np.abs(z)) < 6 and np.mean(z**2) < 3,
+             f"max |z| {np.max(np.abs(z)):.1f}, mean z² {np.mean(z**2):.2f}; cover {np.round(cover, 3)}, "
+             f"got {np.round(col[:, 1] / max(col[0, 1], 1e-9), 3)}")
+    r.expect("edge variance", np.all(cvar[part] > 0), "no time variance")
+
+
+def copy_scene_small(scene: dict) -> dict:
+    """`scene` at 24×24 px with a constant environment, for renders."""
+    s = json.loads(json.dumps(scene))
+    s["sensor"]["film"] = {"width": 24, "height": 24}
+    s["emitters"].append({"type": "constant", "radiance": 0.5})
+    return s
