@@ -211,10 +211,13 @@ class Conversion:
                                                 "`animation` block (its shutter is the sensor's)")
             if not 0 <= frame < a["frames"]:
                 raise ConvertError("animation.frames", f"frame {frame} is outside 0..{a['frames'] - 1}")
-            t0 = a["start"] + frame / a["fps"]
-            return t0, t0 + a["shutter_angle"] / 360.0 / a["fps"]
+            # As neumann (render::Animation::shutter): in f64 from the f32 fields, rounded once.
+            fps = anim.f32(a["fps"])
+            t0 = anim.f32(a.get("start", 0.0)) + frame / fps
+            t1 = t0 + anim.f32(a.get("shutter_angle", 180.0)) / 360.0 / fps
+            return anim.f32(t0), anim.f32(t1)
         s = self.canonical["sensor"]
-        return float(s["shutter_open"]), float(s["shutter_close"])
+        return anim.f32(s["shutter_open"]), anim.f32(s["shutter_close"])
 
     @property
     def name(self) -> str:

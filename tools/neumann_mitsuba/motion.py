@@ -23,6 +23,8 @@ numpy's PCG64 seeded by (MOTION_TAG, seed).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .canonical import ConvertError
@@ -64,7 +66,9 @@ class MovingScene:
     def __init__(self, mi, conv: Conversion, ctx: Ctx, t0: float):
         self.mi = mi
         self.conv = conv
-        self.scene = mi.load_dict(conv.dict(_at(ctx, t0, object_space=True)), optimize=False)
+        # Loaded at t0 with keyed meshes in object space, then moved to t0 like any instant.
+        self.scene = mi.load_dict(conv.dict(replace(ctx, time=t0, meshes_object_space=True)),
+                                  optimize=False)
         self.params = mi.traverse(self.scene)
         self.meshes = {}  # obj -> (object-space positions (n, 3), normals (n, 3) or None)
         for mv in conv.moves:
@@ -124,7 +128,3 @@ class MovingScene:
                     e.set_scene(self.scene)
         self.time = t
 
-
-def _at(ctx: Ctx, t: float, object_space: bool) -> Ctx:
-    from dataclasses import replace
-    return replace(ctx, time=t, meshes_object_space=object_space)

@@ -327,7 +327,10 @@ def check_motion(r) -> None:
     conv = Conversion(r.tmp / "x.json", {}, 1, 1, 1, canonical={
         "sensor": {"shutter_open": 0.25, "shutter_close": 0.5},
         "animation": {"fps": 24, "frames": 48, "shutter_angle": 180, "start": 1.0}})
-    r.expect("frame shutter", np.allclose(conv.shutter(12), (1.5, 1.5 + 1 / 48)), str(conv.shutter(12)))
+    r.expect("frame shutter", conv.shutter(12) == (1.5, float(np.float32(1.5 + 1 / 48))), str(conv.shutter(12)))
+    conv.canonical["animation"] = {"fps": 24, "frames": 48}  # defaults: 180°, start 0
+    r.expect("frame shutter defaults", conv.shutter(0) == (0.0, float(np.float32(0.5 / 24))), str(conv.shutter(0)))
+    conv.canonical["animation"] = {"fps": 24, "frames": 48, "shutter_angle": 180, "start": 1.0}
     r.expect("sensor shutter", conv.shutter() == (0.25, 0.5))
     for frame, path in ((48, "animation.frames"),):
         r.count += 1
