@@ -20,6 +20,7 @@ from . import spectra as sp
 from .convert import Converter, Ctx
 from .canonical import ConvertError
 from .render import plan
+from .selftest_anim import check_interpolation, check_motion
 
 
 def base_scene() -> dict:
@@ -48,8 +49,9 @@ def with_(scene: dict, path: str, value) -> dict:
 
 
 class Runner:
-    def __init__(self, mi):
+    def __init__(self, mi, variant: str = "scalar_spectral"):
         self.mi = mi
+        self.variant = variant
         self.tmp = Path(tempfile.mkdtemp(prefix="nm_selftest_"))
         self.conv = Converter(mi)
         self.fails = []
@@ -218,6 +220,12 @@ class Runner:
         self.err("scale zero", with_(b, "shapes.0.to_world", [{"scale": [1, 0, 1]}]), "shapes[0].to_world[0].scale", "non-zero")
         self.err("integrator null", with_(b, "integrator", None), "integrator", "null")
         self.err("translate 2", with_(b, "shapes.0.to_world", [{"translate": [0, 0]}]), "shapes[0].to_world[0].translate", "length 3")
+
+        # --- keyed transforms: the tool's interpolation against neumann's (--at-time) ---------
+        n, fails = check_interpolation(self.conv.neumann, self.tmp)
+        self.count += n
+        self.fails += fails
+        check_motion(self)
 
         # --- spectra ----------------------------------------------------------------------------
         lams = np.array([360.0, 400.0, 455.5, 500.0, 561.0, 650.0, 700.0, 829.0])
@@ -459,5 +467,5 @@ class Runner:
         return 1 if self.fails else 0
 
 
-def run(mi) -> int:
-    return Runner(mi).run()
+def run(mi, variant: str = "scalar_spectral") -> int:
+    return Runner(mi, variant).run()
