@@ -57,8 +57,10 @@ impl ReferenceMeta {
                 .get("bands")
                 .and_then(|b| b.get("count"))
                 .and_then(|c| c.as_u64()),
+            // The tool records it as `motion.frame` (null for a scene without frames).
             frame: v
-                .get("frame")
+                .get("motion")
+                .and_then(|m| m.get("frame"))
                 .and_then(|f| f.as_u64())
                 .and_then(|f| u32::try_from(f).ok()),
         })
@@ -253,7 +255,7 @@ mod tests {
         assert!(m.variance_unreliable());
         let p = write(
             "frame.json",
-            r#"{"variant": "llvm_ad_spectral", "spp": 512, "passes": 16, "bands": null, "frame": 12}"#,
+            r#"{"variant": "llvm_ad_spectral", "spp": 512, "passes": 16, "bands": null, "motion": {"frame": 12}}"#,
         );
         let m = ReferenceMeta::read(&p).unwrap();
         assert_eq!(m.frame, Some(12));
