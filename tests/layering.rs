@@ -6,8 +6,8 @@
 //! |---|---|---|
 //! | 0 | `geometry`, `sampling` | vectors, frames, rays; random numbers, warps, statistics |
 //! | 1 | `anim`, `spectrum`, `shape`, `camera` | keyframed transforms; spectra; shapes and their hits; the camera sample |
-//! | 2 | `bsdf`, `film`, `accel` | scattering; the film; the aggregate over shapes |
-//! | 3 | `light`, `compare` | emitters (sampled through the aggregate); image statistics |
+//! | 2 | `texture`, `film`, `accel` | spectra over surfaces; the film; the aggregate over shapes |
+//! | 3 | `bsdf`, `light`, `compare` | scattering; emitters (sampled through the aggregate); image statistics |
 //! | 4 | `scene` | the world and its description |
 //! | 5 | `integrator` | estimators over a scene |
 //! | 6 | `render` | settings, the render loop |
@@ -24,9 +24,10 @@ const LAYERS: &[(&str, u32)] = &[
     ("spectrum", 1),
     ("shape", 1),
     ("camera", 1),
-    ("bsdf", 2),
+    ("texture", 2),
     ("film", 2),
     ("accel", 2),
+    ("bsdf", 3),
     ("light", 3),
     ("compare", 3),
     ("scene", 4),
