@@ -150,6 +150,87 @@ fn reflectance_above_one() {
     );
 }
 
+/// GOOD with its sphere's BSDF taken from `bsdfs.floor`, which is `bsdf`.
+fn with_floor(bsdf: &str) -> String {
+    GOOD.replace(
+        "{ \"type\": \"roughconductor\", \"alpha\": 0.2 }",
+        "\"floor\"",
+    )
+    .replace(
+        "\"emitters\":",
+        &format!("\"bsdfs\": {{ \"floor\": {bsdf} }},\n  \"emitters\":"),
+    )
+}
+
+#[test]
+fn bad_checkerboards() {
+    let checker = |fields: &str| {
+        with_floor(&format!(
+            r#"{{ "type": "diffuse", "reflectance": {{ "type": "checkerboard", {fields} }} }}"#
+        ))
+    };
+    let cases: [(&str, String, &[&str]); 8] = [
+        (
+            "checker-unknown-field",
+            checker(r#""colour0": 0.5"#),
+            &[
+                "bad.json: bsdfs.floor.reflectance.colour0: unknown field `colour0`, \
+                 expected one of `color0`, `color1`, `to_uv`",
+            ],
+        ),
+        (
+            "checker-rgb-above-one",
+            checker(r#""color0": { "type": "rgb", "value": [0.2, 1.5, 0.2] }"#),
+            &[
+                "bad.json: bsdfs.floor.reflectance.color0.value: an RGB reflectance must be in [0, 1]",
+            ],
+        ),
+        (
+            "checker-negative",
+            checker(r#""color1": -0.1"#),
+            &["bad.json: bsdfs.floor.reflectance.color1: must be >= 0, got -0.1"],
+        ),
+        (
+            "checker-blackbody",
+            checker(r#""color1": { "type": "blackbody", "temperature": 3000 }"#),
+            &["bsdfs.floor.reflectance.color1: a blackbody is only valid as emission"],
+        ),
+        (
+            "checker-color-kind",
+            checker(r#""color0": [0.1, 0.2, 0.3]"#),
+            &["bsdfs.floor.reflectance.color0", "got an array"],
+        ),
+        (
+            "checker-to-uv-step",
+            checker(r#""to_uv": [{ "translate": [1, 0, 0] }, { "scale": [2, 0, 1] }]"#),
+            &["bsdfs.floor.reflectance.to_uv[1].scale: must be finite and non-zero"],
+        ),
+        (
+            "checker-unknown-type",
+            with_floor(r#"{ "type": "diffuse", "reflectance": { "type": "checker" } }"#),
+            &[
+                "bsdfs.floor.reflectance.type: unknown spectrum or texture type `checker`; \
+                 valid types: rgb, spectrum, blackbody, d65, checkerboard",
+            ],
+        ),
+        (
+            "checker-specular",
+            with_floor(
+                r#"{ "type": "dielectric", "specular_transmittance": { "type": "checkerboard", "color0": 2 } }"#,
+            ),
+            &["bsdfs.floor.specular_transmittance.color0: a reflectance must be in [0, 1], got 2"],
+        ),
+    ];
+    for (name, json, expect) in &cases {
+        expect_scene_error(name, json, expect);
+    }
+    // The scene without the fault renders.
+    let dir = scratch("checker-good");
+    std::fs::write(dir.join("good.json"), checker(r#""color1": 0.9"#)).unwrap();
+    let r = neumann(&["render", "good.json", "-o", "o.exr", "-q"], &dir);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
 #[test]
 fn wrong_value_type() {
     let j = GOOD.replace("\"width\": 8", "\"width\": \"eight\"");

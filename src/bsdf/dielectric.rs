@@ -14,21 +14,22 @@
 //! |---|---|---|
 //! | `int_ior` | float or preset name ([`super::ior::DIELECTRIC_PRESETS`]) | `"bk7"` (1.5046) |
 //! | `ext_ior` | float or preset name | `"air"` (1.000277) |
-//! | `specular_reflectance` | spectrum (bounded) | 1 |
-//! | `specular_transmittance` | spectrum (bounded) | 1 |
+//! | `specular_reflectance` | spectrum or texture (bounded) | 1 |
+//! | `specular_transmittance` | spectrum or texture (bounded) | 1 |
 
 use super::fresnel::{fresnel_dielectric, reflect_z};
 use super::ior::Ior;
 use super::{BsdfFlags, BsdfSample, Bxdf};
-use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dielectric {
     pub int_ior: Ior,
     pub ext_ior: Ior,
-    pub specular_reflectance: Spectrum,
-    pub specular_transmittance: Spectrum,
+    pub specular_reflectance: Texture,
+    pub specular_transmittance: Texture,
 }
 
 impl Dielectric {
@@ -52,23 +53,30 @@ impl Bxdf for Dielectric {
 
     /// Delta lobes only: zero for any given pair of directions.
     #[inline]
-    fn eval(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
+    fn eval(&self, _wl: &SampledWavelengths, _uv: Vec2, _wi: Vec3, _wo: Vec3) -> SampledSpectrum {
         SampledSpectrum::ZERO
     }
 
     #[inline]
-    fn pdf(&self, _wl: &SampledWavelengths, _wi: Vec3, _wo: Vec3) -> f32 {
+    fn pdf(&self, _wl: &SampledWavelengths, _uv: Vec2, _wi: Vec3, _wo: Vec3) -> f32 {
         0.0
     }
 
-    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, _u2: Vec2) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        u1: f32,
+        _u2: Vec2,
+    ) -> Option<BsdfSample> {
         let fr = fresnel_dielectric(wi.z, self.eta(wl));
         if u1 < fr.f {
             Some(BsdfSample {
                 wo: reflect_z(wi),
                 pdf: fr.f,
                 // (F · ρ_s) / F
-                weight: self.specular_reflectance.eval(wl),
+                weight: self.specular_reflectance.eval(uv, wl),
                 eta: 1.0,
                 delta: true,
             })
@@ -82,7 +90,7 @@ impl Bxdf for Dielectric {
                 pdf,
                 // ((1 − F) · τ_s / η_it²) / (1 − F): radiance is compressed into a smaller solid
                 // angle on entering the denser medium.
-                weight: self.specular_transmittance.eval(wl) * (fr.eta_ti * fr.eta_ti),
+                weight: self.specular_transmittance.eval(uv, wl) * (fr.eta_ti * fr.eta_ti),
                 eta: fr.eta_it,
                 delta: true,
             })
@@ -96,13 +104,14 @@ mod tests {
     use crate::bsdf::ior::{dielectric_preset, sellmeier_preset};
     use crate::geometry::Frame;
     use crate::sampling::Rng;
+    use crate::spectrum::Spectrum;
 
     fn glass(eta: f32) -> Dielectric {
         Dielectric {
             int_ior: Ior::Constant(eta),
             ext_ior: Ior::Constant(1.0),
-            specular_reflectance: Spectrum::Constant(1.0),
-            specular_transmittance: Spectrum::Constant(1.0),
+            specular_reflectance: Spectrum::Constant(1.0).into(),
+            specular_transmittance: Spectrum::Constant(1.0).into(),
         }
     }
 
@@ -126,7 +135,9 @@ mod tests {
             let n = 100_000;
             let (mut reflected, mut energy) = (0usize, 0.0f64);
             for _ in 0..n {
-                let s = b.sample(&wl, wi, rng.next_1d(), rng.next_2d()).unwrap();
+                let s = b
+                    .sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d())
+                    .unwrap();
                 assert!(s.delta && (s.wo.length() - 1.0).abs() < 1e-5);
                 if s.wo.z * wi.z > 0.0 {
                     reflected += 1;
@@ -153,26 +164,32 @@ mod tests {
         // Beyond the critical angle (41.7° inside bk7) everything is reflected.
         let wi = Vec3::new(0.8, 0.0, -0.6);
         for i in 0..100 {
-            let s = b.sample(&wl, wi, i as f32 / 100.0, Vec2::ZERO).unwrap();
+            let s = b
+                .sample(&wl, Vec2::ZERO, wi, i as f32 / 100.0, Vec2::ZERO)
+                .unwrap();
             assert!(s.wo.z < 0.0 && s.pdf == 1.0 && s.weight[0] == 1.0);
         }
-        assert_eq!(b.eval(&wl, wi, wi), SampledSpectrum::ZERO);
-        assert_eq!(b.pdf(&wl, wi, wi), 0.0);
+        assert_eq!(b.eval(&wl, Vec2::ZERO, wi, wi), SampledSpectrum::ZERO);
+        assert_eq!(b.pdf(&wl, Vec2::ZERO, wi, wi), 0.0);
     }
 
     #[test]
     fn specular_multipliers_and_refraction_weight() {
         let b = Dielectric {
-            specular_reflectance: Spectrum::Constant(0.5),
-            specular_transmittance: Spectrum::Constant(0.25),
+            specular_reflectance: Spectrum::Constant(0.5).into(),
+            specular_transmittance: Spectrum::Constant(0.25).into(),
             ..glass(1.5)
         };
         let wl = SampledWavelengths::fixed([500.0; 4]);
-        let r = b.sample(&wl, Vec3::Z, 0.0, Vec2::ZERO).unwrap();
+        let r = b.sample(&wl, Vec2::ZERO, Vec3::Z, 0.0, Vec2::ZERO).unwrap();
         assert_eq!((r.weight[0], r.pdf), (0.5, fresnel_dielectric(1.0, 1.5).f));
-        let t = b.sample(&wl, Vec3::Z, 0.999, Vec2::ZERO).unwrap();
+        let t = b
+            .sample(&wl, Vec2::ZERO, Vec3::Z, 0.999, Vec2::ZERO)
+            .unwrap();
         assert!((t.weight[1] - 0.25 / 2.25).abs() < 1e-6 && t.wo == -Vec3::Z && t.eta == 1.5);
-        let t = b.sample(&wl, -Vec3::Z, 0.999, Vec2::ZERO).unwrap();
+        let t = b
+            .sample(&wl, Vec2::ZERO, -Vec3::Z, 0.999, Vec2::ZERO)
+            .unwrap();
         assert!((t.weight[1] - 0.25 * 2.25).abs() < 1e-5 && t.wo == Vec3::Z);
         assert!((t.eta - 1.0 / 1.5).abs() < 1e-7);
     }
@@ -196,7 +213,7 @@ mod tests {
         let (f1, f2) = (Frame::from_normal(n1), Frame::from_normal(n2));
         let transmit = |f: &Frame, d: Vec3, wl: &SampledWavelengths| -> (Vec3, f32) {
             let s = bk7
-                .sample(wl, f.to_local(-d), 1.0 - 1e-7, Vec2::ZERO)
+                .sample(wl, Vec2::ZERO, f.to_local(-d), 1.0 - 1e-7, Vec2::ZERO)
                 .unwrap();
             assert!(s.wo.z * f.to_local(-d).z < 0.0, "not refracted");
             (f.to_world(s.wo), s.eta)

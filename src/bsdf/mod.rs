@@ -12,6 +12,9 @@
 //!   two-sided and swap the IORs when `cos θi < 0`.
 //! * A dispersive BSDF ([`Bsdf::is_dispersive`]) uses the hero wavelength's IOR; the integrator
 //!   terminates the secondary wavelengths before it calls `sample`/`eval`/`pdf` on one.
+//! * `uv` is the hit's surface coordinates ([`crate::shape`]'s, as Mitsuba's `si.uv`), at which
+//!   textured parameters ([`crate::texture::Texture`]: reflectance, specular multipliers) are
+//!   looked up; a BSDF without textures ignores it.
 //! * Random numbers are passed in (`u1`, `u2`); BSDFs own no sampler.
 //! * `sample` returns `None` when it produces no usable direction (back-facing microfacet, a
 //!   reflection below the horizon, zero pdf). Mitsuba returns such samples with weight 0; both end
@@ -111,19 +114,32 @@ pub trait Bxdf {
     fn flags(&self) -> BsdfFlags;
 
     /// `f(wi, wo) · |cos θo|` at the path's wavelengths; zero for delta lobes.
-    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum;
+    fn eval(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> SampledSpectrum;
 
     /// Solid-angle density with which `sample` returns `wo` given `wi`; zero for delta lobes.
-    fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32;
+    fn pdf(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> f32;
 
     /// `(eval, pdf)` together (MIS needs both); override when they share work.
     #[inline]
-    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
-        (self.eval(wl, wi, wo), self.pdf(wl, wi, wo))
+    fn eval_pdf(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        wo: Vec3,
+    ) -> (SampledSpectrum, f32) {
+        (self.eval(wl, uv, wi, wo), self.pdf(wl, uv, wi, wo))
     }
 
     /// Importance-sample `wo`; `u1` picks a lobe, `u2` the direction within it.
-    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, u2: Vec2) -> Option<BsdfSample>;
+    fn sample(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        u1: f32,
+        u2: Vec2,
+    ) -> Option<BsdfSample>;
 }
 
 /// Declares the closed [`Bsdf`] enum and its [`Bxdf`] dispatch from one list of arms.
@@ -141,31 +157,39 @@ macro_rules! bsdfs {
                 match self { $(Bsdf::$variant(b) => b.flags()),* }
             }
             #[inline]
-            fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
-                match self { $(Bsdf::$variant(b) => b.eval(wl, wi, wo)),* }
+            fn eval(
+                &self,
+                wl: &SampledWavelengths,
+                uv: Vec2,
+                wi: Vec3,
+                wo: Vec3,
+            ) -> SampledSpectrum {
+                match self { $(Bsdf::$variant(b) => b.eval(wl, uv, wi, wo)),* }
             }
             #[inline]
-            fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
-                match self { $(Bsdf::$variant(b) => b.pdf(wl, wi, wo)),* }
+            fn pdf(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> f32 {
+                match self { $(Bsdf::$variant(b) => b.pdf(wl, uv, wi, wo)),* }
             }
             #[inline]
             fn eval_pdf(
                 &self,
                 wl: &SampledWavelengths,
+                uv: Vec2,
                 wi: Vec3,
                 wo: Vec3,
             ) -> (SampledSpectrum, f32) {
-                match self { $(Bsdf::$variant(b) => b.eval_pdf(wl, wi, wo)),* }
+                match self { $(Bsdf::$variant(b) => b.eval_pdf(wl, uv, wi, wo)),* }
             }
             #[inline]
             fn sample(
                 &self,
                 wl: &SampledWavelengths,
+                uv: Vec2,
                 wi: Vec3,
                 u1: f32,
                 u2: Vec2,
             ) -> Option<BsdfSample> {
-                match self { $(Bsdf::$variant(b) => b.sample(wl, wi, u1, u2)),* }
+                match self { $(Bsdf::$variant(b) => b.sample(wl, uv, wi, u1, u2)),* }
             }
         }
     };

@@ -12,12 +12,13 @@
 //! | `alpha` or `alpha_u` + `alpha_v` | float (no remapping; clamped ≥ 1e-4) | 0.1 |
 //! | `sample_visible` | bool (sampling only) | true |
 //! | `material` or `eta` + `k` | preset name / spectra | `"none"` (η = 0, k = 1) |
-//! | `specular_reflectance` | spectrum (bounded) | 1 |
+//! | `specular_reflectance` | spectrum or texture (bounded) | 1 |
 
 use super::fresnel::{fresnel_conductor, reflect};
 use super::microfacet::{Microfacet, MicrofacetDistribution};
 use super::{BsdfFlags, BsdfSample, Bxdf};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -28,7 +29,7 @@ pub struct RoughConductor {
     pub sample_visible: bool,
     pub eta: Spectrum,
     pub k: Spectrum,
-    pub specular_reflectance: Spectrum,
+    pub specular_reflectance: Texture,
 }
 
 impl RoughConductor {
@@ -39,9 +40,9 @@ impl RoughConductor {
 
     /// F·specular_reflectance at cos(wi, h), with each spectrum evaluated once.
     #[inline]
-    fn fresnel(&self, wl: &SampledWavelengths, cos_i_h: f32) -> SampledSpectrum {
+    fn fresnel(&self, wl: &SampledWavelengths, uv: Vec2, cos_i_h: f32) -> SampledSpectrum {
         fresnel_conductor(cos_i_h, self.eta.eval(wl), self.k.eval(wl))
-            * self.specular_reflectance.eval(wl)
+            * self.specular_reflectance.eval(uv, wl)
     }
 
     /// Solid-angle density of wo, given the half vector h (valid configuration assumed).
@@ -67,11 +68,11 @@ impl Bxdf for RoughConductor {
         BsdfFlags::SMOOTH
     }
 
-    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
-        self.eval_pdf(wl, wi, wo).0
+    fn eval(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+        self.eval_pdf(wl, uv, wi, wo).0
     }
 
-    fn pdf(&self, _wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
+    fn pdf(&self, _wl: &SampledWavelengths, _uv: Vec2, wi: Vec3, wo: Vec3) -> f32 {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return 0.0;
         }
@@ -83,7 +84,13 @@ impl Bxdf for RoughConductor {
     }
 
     /// `(eval, pdf)` sharing the half vector and the distribution.
-    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
+    fn eval_pdf(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        wo: Vec3,
+    ) -> (SampledSpectrum, f32) {
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return (SampledSpectrum::ZERO, 0.0);
         }
@@ -98,10 +105,17 @@ impl Bxdf for RoughConductor {
         if dg == 0.0 {
             return (SampledSpectrum::ZERO, pdf);
         }
-        (self.fresnel(wl, wi.dot(h)) * dg, pdf)
+        (self.fresnel(wl, uv, wi.dot(h)) * dg, pdf)
     }
 
-    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, _u1: f32, u2: Vec2) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        _u1: f32,
+        u2: Vec2,
+    ) -> Option<BsdfSample> {
         if wi.z <= 0.0 {
             return None;
         }
@@ -123,7 +137,7 @@ impl Bxdf for RoughConductor {
         Some(BsdfSample {
             wo,
             pdf,
-            weight: self.fresnel(wl, wi.dot(m)) * (dg / pdf),
+            weight: self.fresnel(wl, uv, wi.dot(m)) * (dg / pdf),
             eta: 1.0,
             delta: false,
         })
@@ -153,7 +167,7 @@ mod tests {
             sample_visible,
             eta,
             k,
-            specular_reflectance: Spectrum::Constant(1.0),
+            specular_reflectance: Spectrum::Constant(1.0).into(),
         }
     }
 
@@ -215,10 +229,10 @@ mod tests {
                         check_sample_consistency(
                             &format!("{kind:?} {visible} {au} {av} {wi}"),
                             3000,
-                            |u1, u2| b.sample(&wl, wi, u1, u2),
-                            |wo| b.eval(&wl, wi, wo),
-                            |wo| b.pdf(&wl, wi, wo),
-                            |wo| b.eval_pdf(&wl, wi, wo),
+                            |u1, u2| b.sample(&wl, Vec2::ZERO, wi, u1, u2),
+                            |wo| b.eval(&wl, Vec2::ZERO, wi, wo),
+                            |wo| b.pdf(&wl, Vec2::ZERO, wi, wo),
+                            |wo| b.eval_pdf(&wl, Vec2::ZERO, wi, wo),
                         );
                     }
                 }
@@ -240,8 +254,8 @@ mod tests {
             for _ in 0..2000 {
                 let wi = crate::sampling::warp::square_to_cosine_hemisphere(rng.next_2d());
                 let wo = crate::sampling::warp::square_to_cosine_hemisphere(rng.next_2d());
-                let f1 = b.eval(&wl, wi, wo) / wo.z;
-                let f2 = b.eval(&wl, wo, wi) / wi.z;
+                let f1 = b.eval(&wl, Vec2::ZERO, wi, wo) / wo.z;
+                let f2 = b.eval(&wl, Vec2::ZERO, wo, wi) / wi.z;
                 let scale = f1.max_component().max(1e-3);
                 assert!(
                     (f1 - f2).0.abs().max_element() < 1e-4 * scale,
@@ -260,12 +274,15 @@ mod tests {
         let b = rough(MicrofacetDistribution::Ggx, 0.3, 0.3, true);
         let up = Vec3::new(0.3, 0.0, 0.954).normalize();
         let down = Vec3::new(-0.3, 0.0, -0.954).normalize();
-        assert_eq!(b.eval(&wl, down, up), SampledSpectrum::ZERO);
-        assert_eq!(b.eval(&wl, up, down), SampledSpectrum::ZERO);
-        assert_eq!(b.pdf(&wl, up, down), 0.0);
-        assert!(b.sample(&wl, down, 0.5, Vec2::splat(0.3)).is_none());
+        assert_eq!(b.eval(&wl, Vec2::ZERO, down, up), SampledSpectrum::ZERO);
+        assert_eq!(b.eval(&wl, Vec2::ZERO, up, down), SampledSpectrum::ZERO);
+        assert_eq!(b.pdf(&wl, Vec2::ZERO, up, down), 0.0);
         assert!(
-            b.eval(&wl, up, Vec3::new(-0.3, 0.0, 0.954).normalize())
+            b.sample(&wl, Vec2::ZERO, down, 0.5, Vec2::splat(0.3))
+                .is_none()
+        );
+        assert!(
+            b.eval(&wl, Vec2::ZERO, up, Vec3::new(-0.3, 0.0, 0.954).normalize())
                 .max_component()
                 > 0.0
         );
@@ -290,17 +307,17 @@ mod tests {
                     sample_visible: true,
                     eta: eta.clone(),
                     k: k.clone(),
-                    specular_reflectance: Spectrum::Constant(1.0),
+                    specular_reflectance: Spectrum::Constant(1.0).into(),
                 };
                 let t = (theta_deg as f32).to_radians();
                 let wi = Vec3::new(t.sin(), 0.0, t.cos());
-                let mass = chi2::integrate_sphere(|wo| b.pdf(&wl, wi, wo) as f64);
+                let mass = chi2::integrate_sphere(|wo| b.pdf(&wl, Vec2::ZERO, wi, wo) as f64);
                 assert!(mass <= 1.0 + 1e-3 && mass > 0.7, "{kind:?} {alpha}: {mass}");
                 let mut rng = Rng::from_u64(11);
                 let n = 200_000;
                 let (mut sum, mut valid) = (0.0f64, 0usize);
                 for _ in 0..n {
-                    if let Some(s) = b.sample(&wl, wi, rng.next_1d(), rng.next_2d()) {
+                    if let Some(s) = b.sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d()) {
                         sum += s.weight[0] as f64;
                         valid += 1;
                     }
@@ -326,7 +343,7 @@ mod tests {
             sample_visible: true,
             eta,
             k,
-            specular_reflectance: Spectrum::Constant(1.0),
+            specular_reflectance: Spectrum::Constant(1.0).into(),
         };
         let wi = Vec3::new(0.5, 0.0, 0.75f32.sqrt());
         let wo = Vec3::new(-0.2, 0.1, (1.0 - 0.05f32).sqrt());
@@ -338,7 +355,7 @@ mod tests {
             2.0 / (1.0 + (1.0 + a2 * t2).sqrt())
         };
         let expect = d * g1(wi) * g1(wo) / (4.0 * wi.z);
-        let got = b.eval(&wl, wi, wo)[0];
+        let got = b.eval(&wl, Vec2::ZERO, wi, wo)[0];
         assert!((got / expect - 1.0).abs() < 1e-4, "{got} vs {expect}");
     }
 
@@ -357,14 +374,16 @@ mod tests {
         let d = b.distr();
         let wi = incident_directions(false)[2];
         let sample = |rng: &mut Rng| {
-            b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
+            b.sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d())
                 .map(|s| s.wo)
         };
         let (grid, cfg) = (Sphere::default(), Chi2Config::default());
         let mitsuba = chi2::chi2_test(&grid, &cfg, sample, |wo| {
-            b.pdf(&wl, wi, wo) * d.g1(wi, Vec3::Z) / d.g1_exact(wi)
+            b.pdf(&wl, Vec2::ZERO, wi, wo) * d.g1(wi, Vec3::Z) / d.g1_exact(wi)
         });
         assert!(mitsuba.p_value < 1e-20, "{mitsuba:?}");
-        chi2::assert_chi2("exact G1", &grid, &cfg, sample, |wo| b.pdf(&wl, wi, wo));
+        chi2::assert_chi2("exact G1", &grid, &cfg, sample, |wo| {
+            b.pdf(&wl, Vec2::ZERO, wi, wo)
+        });
     }
 }

@@ -23,13 +23,14 @@
 //! | `alpha` or `alpha_u` + `alpha_v` | float (clamped ≥ 1e-4) | 0.1 |
 //! | `sample_visible` | bool (sampling only) | true |
 //! | `int_ior`, `ext_ior` | float or preset name; must differ | `"bk7"`, `"air"` |
-//! | `specular_reflectance`, `specular_transmittance` | spectrum (bounded) | 1 |
+//! | `specular_reflectance`, `specular_transmittance` | spectrum or texture (bounded) | 1 |
 
 use super::fresnel::{fresnel_dielectric, reflect, refract};
 use super::ior::Ior;
 use super::microfacet::{Microfacet, MicrofacetDistribution, walter_sampling_scale};
 use super::{BsdfFlags, BsdfSample, Bxdf};
-use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -40,8 +41,8 @@ pub struct RoughDielectric {
     pub sample_visible: bool,
     pub int_ior: Ior,
     pub ext_ior: Ior,
-    pub specular_reflectance: Spectrum,
-    pub specular_transmittance: Spectrum,
+    pub specular_reflectance: Texture,
+    pub specular_transmittance: Texture,
 }
 
 impl RoughDielectric {
@@ -115,6 +116,7 @@ impl RoughDielectric {
     fn eval_pdf_impl(
         &self,
         wl: &SampledWavelengths,
+        uv: Vec2,
         wi: Vec3,
         wo: Vec3,
         want_value: bool,
@@ -155,7 +157,7 @@ impl RoughDielectric {
         } else {
             &self.specular_transmittance
         };
-        (spec.eval(wl) * v, pdf)
+        (spec.eval(uv, wl) * v, pdf)
     }
 }
 
@@ -164,20 +166,33 @@ impl Bxdf for RoughDielectric {
         BsdfFlags::SMOOTH.dispersive_if(self.is_dispersive())
     }
 
-    fn eval(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> SampledSpectrum {
-        self.eval_pdf(wl, wi, wo).0
+    fn eval(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> SampledSpectrum {
+        self.eval_pdf(wl, uv, wi, wo).0
     }
 
-    fn pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> f32 {
-        self.eval_pdf_impl(wl, wi, wo, false).1
+    fn pdf(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> f32 {
+        self.eval_pdf_impl(wl, uv, wi, wo, false).1
     }
 
     /// `(eval, pdf)` sharing the half vector, Fresnel and distribution.
-    fn eval_pdf(&self, wl: &SampledWavelengths, wi: Vec3, wo: Vec3) -> (SampledSpectrum, f32) {
-        self.eval_pdf_impl(wl, wi, wo, true)
+    fn eval_pdf(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        wo: Vec3,
+    ) -> (SampledSpectrum, f32) {
+        self.eval_pdf_impl(wl, uv, wi, wo, true)
     }
 
-    fn sample(&self, wl: &SampledWavelengths, wi: Vec3, u1: f32, u2: Vec2) -> Option<BsdfSample> {
+    fn sample(
+        &self,
+        wl: &SampledWavelengths,
+        uv: Vec2,
+        wi: Vec3,
+        u1: f32,
+        u2: Vec2,
+    ) -> Option<BsdfSample> {
         let ci = wi.z;
         if ci == 0.0 {
             return None;
@@ -215,7 +230,7 @@ impl Bxdf for RoughDielectric {
         Some(BsdfSample {
             wo,
             pdf,
-            weight: spec.eval(wl) * (v / pdf),
+            weight: spec.eval(uv, wl) * (v / pdf),
             eta,
             delta: false,
         })
@@ -229,6 +244,7 @@ mod tests {
     use crate::bsdf::ior::sellmeier_preset;
     use crate::bsdf::tests::{check_sample_consistency, chi2_bsdf, incident_directions};
     use crate::sampling::Rng;
+    use crate::spectrum::Spectrum;
 
     fn rough(
         distribution: MicrofacetDistribution,
@@ -243,8 +259,8 @@ mod tests {
             sample_visible,
             int_ior: Ior::Constant(1.5),
             ext_ior: Ior::Constant(1.0),
-            specular_reflectance: Spectrum::Constant(1.0),
-            specular_transmittance: Spectrum::Constant(1.0),
+            specular_reflectance: Spectrum::Constant(1.0).into(),
+            specular_transmittance: Spectrum::Constant(1.0).into(),
         }
     }
 
@@ -295,18 +311,18 @@ mod tests {
             for visible in [true, false] {
                 for (au, av) in ROUGHNESS {
                     let b = RoughDielectric {
-                        specular_reflectance: Spectrum::Constant(0.8),
-                        specular_transmittance: Spectrum::Constant(0.6),
+                        specular_reflectance: Spectrum::Constant(0.8).into(),
+                        specular_transmittance: Spectrum::Constant(0.6).into(),
                         ..rough(kind, au, av, visible)
                     };
                     for wi in incident_directions(true) {
                         check_sample_consistency(
                             &format!("{kind:?} {visible} {au} {av} {wi}"),
                             3000,
-                            |u1, u2| b.sample(&wl, wi, u1, u2),
-                            |wo| b.eval(&wl, wi, wo),
-                            |wo| b.pdf(&wl, wi, wo),
-                            |wo| b.eval_pdf(&wl, wi, wo),
+                            |u1, u2| b.sample(&wl, Vec2::ZERO, wi, u1, u2),
+                            |wo| b.eval(&wl, Vec2::ZERO, wi, wo),
+                            |wo| b.pdf(&wl, Vec2::ZERO, wi, wo),
+                            |wo| b.eval_pdf(&wl, Vec2::ZERO, wi, wo),
                         );
                     }
                 }
@@ -329,8 +345,8 @@ mod tests {
             for _ in 0..40_000 {
                 let wi = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
                 let wo = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
-                let f_io = b.eval(&wl, wi, wo)[0] / wo.z.abs();
-                let f_oi = b.eval(&wl, wo, wi)[0] / wi.z.abs();
+                let f_io = b.eval(&wl, Vec2::ZERO, wi, wo)[0] / wo.z.abs();
+                let f_oi = b.eval(&wl, Vec2::ZERO, wo, wi)[0] / wi.z.abs();
                 // Skip values that are 0 or deep in the tails (where exp underflows unevenly).
                 if f_io.max(f_oi) < 1e-6 {
                     continue;
@@ -384,7 +400,7 @@ mod tests {
                 let n = 200_000;
                 let (mut energy, mut refl) = (0.0f64, 0.0f64);
                 for _ in 0..n {
-                    if let Some(s) = b.sample(&wl, wi, rng.next_1d(), rng.next_2d()) {
+                    if let Some(s) = b.sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d()) {
                         let e = (s.weight[0] * s.eta * s.eta) as f64;
                         energy += e;
                         if s.wo.z * wi.z > 0.0 {
@@ -419,7 +435,9 @@ mod tests {
         let red = SampledWavelengths::fixed([700.0, 450.0, 450.0, 450.0]);
         assert!(b.eta(&blue) > b.eta(&red) + 0.02);
         let wi = Vec3::new(0.5, 0.0, 0.75f32.sqrt());
-        let s = b.sample(&blue, wi, 0.99, Vec2::new(0.3, 0.6)).unwrap();
+        let s = b
+            .sample(&blue, Vec2::ZERO, wi, 0.99, Vec2::new(0.3, 0.6))
+            .unwrap();
         assert!(s.wo.z < 0.0 && (s.eta - b.eta(&blue)).abs() < 1e-6);
     }
 }

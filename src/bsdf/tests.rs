@@ -37,10 +37,10 @@ pub(crate) fn chi2_bsdf(name: &str, b: &Bsdf, incident: &[Vec3]) -> Vec<Chi2Resu
                 &Sphere::default(),
                 &Chi2Config::default(),
                 |rng| {
-                    b.sample(&wl, wi, rng.next_1d(), rng.next_2d())
+                    b.sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d())
                         .map(|s| s.wo)
                 },
-                |wo| b.pdf(&wl, wi, wo),
+                |wo| b.pdf(&wl, Vec2::ZERO, wi, wo),
             )
         })
         .collect()
@@ -106,7 +106,7 @@ pub(crate) fn check_sample_consistency(
 
 fn diffuse() -> Bsdf {
     Bsdf::Diffuse(Diffuse {
-        reflectance: Spectrum::Constant(0.7),
+        reflectance: Spectrum::Constant(0.7).into(),
     })
 }
 
@@ -125,22 +125,28 @@ fn diffuse_consistency_reciprocity_and_sidedness() {
         check_sample_consistency(
             &format!("diffuse {wi}"),
             2000,
-            |u1, u2| b.sample(&wl, wi, u1, u2),
-            |wo| b.eval(&wl, wi, wo),
-            |wo| b.pdf(&wl, wi, wo),
-            |wo| b.eval_pdf(&wl, wi, wo),
+            |u1, u2| b.sample(&wl, Vec2::ZERO, wi, u1, u2),
+            |wo| b.eval(&wl, Vec2::ZERO, wi, wo),
+            |wo| b.pdf(&wl, Vec2::ZERO, wi, wo),
+            |wo| b.eval_pdf(&wl, Vec2::ZERO, wi, wo),
         );
     }
     let mut rng = Rng::from_u64(1);
     for _ in 0..100 {
         let wi = warp::square_to_cosine_hemisphere(rng.next_2d());
         let wo = warp::square_to_cosine_hemisphere(rng.next_2d());
-        let (a, c) = (b.eval(&wl, wi, wo)[0] / wo.z, b.eval(&wl, wo, wi)[0] / wi.z);
+        let (a, c) = (
+            b.eval(&wl, Vec2::ZERO, wi, wo)[0] / wo.z,
+            b.eval(&wl, Vec2::ZERO, wo, wi)[0] / wi.z,
+        );
         assert!((a - c).abs() < 1e-6 && (a - 0.7 / std::f32::consts::PI).abs() < 1e-6);
         let below = Vec3::new(wo.x, wo.y, -wo.z);
-        assert_eq!(b.eval(&wl, below, wi), SampledSpectrum::ZERO);
-        assert_eq!(b.eval(&wl, wi, below), SampledSpectrum::ZERO);
-        assert!(b.sample(&wl, below, 0.5, rng.next_2d()).is_none());
+        assert_eq!(b.eval(&wl, Vec2::ZERO, below, wi), SampledSpectrum::ZERO);
+        assert_eq!(b.eval(&wl, Vec2::ZERO, wi, below), SampledSpectrum::ZERO);
+        assert!(
+            b.sample(&wl, Vec2::ZERO, below, 0.5, rng.next_2d())
+                .is_none()
+        );
     }
 }
 
@@ -152,7 +158,7 @@ fn flags_per_variant() {
     let conductor = Bsdf::Conductor(Conductor {
         eta: eta.clone(),
         k: k.clone(),
-        specular_reflectance: one.clone(),
+        specular_reflectance: one.clone().into(),
     });
     let rough_conductor = Bsdf::RoughConductor(RoughConductor {
         distribution: MicrofacetDistribution::default(),
@@ -161,13 +167,13 @@ fn flags_per_variant() {
         sample_visible: true,
         eta,
         k,
-        specular_reflectance: one.clone(),
+        specular_reflectance: one.clone().into(),
     });
     let glass = |int_ior| Dielectric {
         int_ior,
         ext_ior: Ior::Constant(1.0),
-        specular_reflectance: one.clone(),
-        specular_transmittance: one.clone(),
+        specular_reflectance: one.clone().into(),
+        specular_transmittance: one.clone().into(),
     };
     let rough_glass = |int_ior| RoughDielectric {
         distribution: MicrofacetDistribution::Ggx,
@@ -176,8 +182,8 @@ fn flags_per_variant() {
         sample_visible: true,
         int_ior,
         ext_ior: Ior::Constant(1.0),
-        specular_reflectance: one.clone(),
-        specular_transmittance: one.clone(),
+        specular_reflectance: one.clone().into(),
+        specular_transmittance: one.clone().into(),
     };
     let bk7 = sellmeier_preset("bk7").unwrap();
     assert_eq!(
@@ -203,12 +209,17 @@ fn flags_per_variant() {
         assert_eq!(b.has_smooth(), smooth, "{b:?}");
         assert_eq!(b.is_dispersive(), dispersive, "{b:?}");
         // Delta BSDFs: delta samples and zero eval/pdf; the others the opposite.
-        let s = b.sample(&wl, wi, 0.5, Vec2::new(0.3, 0.7)).unwrap();
+        let s = b
+            .sample(&wl, Vec2::ZERO, wi, 0.5, Vec2::new(0.3, 0.7))
+            .unwrap();
         assert_eq!(s.delta, !smooth);
         if !smooth {
-            assert_eq!(b.eval_pdf(&wl, wi, s.wo), (SampledSpectrum::ZERO, 0.0));
+            assert_eq!(
+                b.eval_pdf(&wl, Vec2::ZERO, wi, s.wo),
+                (SampledSpectrum::ZERO, 0.0)
+            );
         } else {
-            assert!(b.pdf(&wl, wi, s.wo) > 0.0);
+            assert!(b.pdf(&wl, Vec2::ZERO, wi, s.wo) > 0.0);
         }
     }
 }
@@ -228,7 +239,7 @@ fn bench_samples() {
         (
             "diffuse",
             Bsdf::Diffuse(Diffuse {
-                reflectance: Spectrum::Constant(0.5),
+                reflectance: Spectrum::Constant(0.5).into(),
             }),
         ),
         (
@@ -240,7 +251,7 @@ fn bench_samples() {
                 sample_visible: true,
                 eta: eta.clone(),
                 k: k.clone(),
-                specular_reflectance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
             }),
         ),
         (
@@ -252,7 +263,7 @@ fn bench_samples() {
                 sample_visible: true,
                 eta: Spectrum::Constant(0.2),
                 k: Spectrum::Constant(3.0),
-                specular_reflectance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
             }),
         ),
         (
@@ -264,7 +275,7 @@ fn bench_samples() {
                 sample_visible: true,
                 eta: Spectrum::Constant(0.2),
                 k: Spectrum::Constant(3.0),
-                specular_reflectance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
             }),
         ),
         (
@@ -276,7 +287,7 @@ fn bench_samples() {
                 sample_visible: false,
                 eta: Spectrum::Constant(0.2),
                 k: Spectrum::Constant(3.0),
-                specular_reflectance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
             }),
         ),
         (
@@ -288,8 +299,8 @@ fn bench_samples() {
                 sample_visible: true,
                 int_ior: Ior::Constant(1.5),
                 ext_ior: Ior::Constant(1.0),
-                specular_reflectance: Spectrum::Constant(1.0),
-                specular_transmittance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
+                specular_transmittance: Spectrum::Constant(1.0).into(),
             }),
         ),
         (
@@ -301,8 +312,8 @@ fn bench_samples() {
                 sample_visible: true,
                 int_ior: Ior::Constant(1.5),
                 ext_ior: Ior::Constant(1.0),
-                specular_reflectance: Spectrum::Constant(1.0),
-                specular_transmittance: Spectrum::Constant(1.0),
+                specular_reflectance: Spectrum::Constant(1.0).into(),
+                specular_transmittance: Spectrum::Constant(1.0).into(),
             }),
         ),
     ] {
@@ -311,7 +322,7 @@ fn bench_samples() {
         let t = std::time::Instant::now();
         let mut acc = 0.0;
         for _ in 0..n {
-            if let Some(s) = b.sample(&wl, wi, rng.next_1d(), rng.next_2d()) {
+            if let Some(s) = b.sample(&wl, Vec2::ZERO, wi, rng.next_1d(), rng.next_2d()) {
                 acc += s.weight[0];
             }
         }
@@ -320,7 +331,7 @@ fn bench_samples() {
         let t = std::time::Instant::now();
         for _ in 0..n {
             let wo = warp::square_to_cosine_hemisphere(rng.next_2d());
-            acc += b.eval_pdf(&wl, wi, wo).1;
+            acc += b.eval_pdf(&wl, Vec2::ZERO, wi, wo).1;
         }
         black_box(acc);
         let te = t.elapsed().as_secs_f64() / n as f64 * 1e9;

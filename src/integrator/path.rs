@@ -200,7 +200,7 @@ impl PathIntegrator {
                         scene.lights[li].sample_li(&scene.aggregate, its.p, st.ray.time, wl, u)
                 {
                     let wo = frame.to_local(ls.wi);
-                    let (f, bsdf_pdf) = bsdf.eval_pdf(wl, wi, wo);
+                    let (f, bsdf_pdf) = bsdf.eval_pdf(wl, its.uv, wi, wo);
                     if !f.is_black() && !ls.li.is_black() {
                         let o = its.spawn_origin(ls.wi);
                         let dist = if ls.dist.is_finite() {
@@ -230,7 +230,7 @@ impl PathIntegrator {
             // Continue the path by sampling the BSDF.
             let u1 = sampler.next_1d();
             let u2 = sampler.next_2d();
-            let Some(bs) = bsdf.sample(wl, wi, u1, u2) else {
+            let Some(bs) = bsdf.sample(wl, its.uv, wi, u1, u2) else {
                 break;
             };
             st.beta *= bs.weight;

@@ -151,22 +151,20 @@ impl Builder<'_> {
     }
 
     pub(super) fn bsdf(&self, d: &BsdfDesc, path: &str) -> Result<Bsdf> {
-        let spec =
-            |s: &SpectrumDesc, role, name: &str| self.spectrum(s, role, &format!("{path}.{name}"));
+        // Reflectance-like parameters, where Mitsuba accepts a texture too.
+        let tex = |t: &TextureDesc, name: &str| {
+            self.texture(t, Role::Reflectance, &format!("{path}.{name}"))
+        };
         Ok(match d {
             BsdfDesc::Diffuse(b) => Bsdf::Diffuse(Diffuse {
-                reflectance: spec(&b.reflectance, Role::Reflectance, "reflectance")?,
+                reflectance: tex(&b.reflectance, "reflectance")?,
             }),
             BsdfDesc::Conductor(b) => {
                 let (eta, k) = self.conductor_ior(&b.material, &b.eta, &b.k, path)?;
                 Bsdf::Conductor(bsdf::Conductor {
                     eta,
                     k,
-                    specular_reflectance: spec(
-                        &b.specular_reflectance,
-                        Role::Reflectance,
-                        "specular_reflectance",
-                    )?,
+                    specular_reflectance: tex(&b.specular_reflectance, "specular_reflectance")?,
                 })
             }
             BsdfDesc::Roughconductor(b) => {
@@ -179,26 +177,14 @@ impl Builder<'_> {
                     sample_visible: b.sample_visible,
                     eta,
                     k,
-                    specular_reflectance: spec(
-                        &b.specular_reflectance,
-                        Role::Reflectance,
-                        "specular_reflectance",
-                    )?,
+                    specular_reflectance: tex(&b.specular_reflectance, "specular_reflectance")?,
                 })
             }
             BsdfDesc::Dielectric(b) => Bsdf::Dielectric(bsdf::Dielectric {
                 int_ior: self.ior(&b.int_ior, &format!("{path}.int_ior"))?,
                 ext_ior: self.ior(&b.ext_ior, &format!("{path}.ext_ior"))?,
-                specular_reflectance: spec(
-                    &b.specular_reflectance,
-                    Role::Reflectance,
-                    "specular_reflectance",
-                )?,
-                specular_transmittance: spec(
-                    &b.specular_transmittance,
-                    Role::Reflectance,
-                    "specular_transmittance",
-                )?,
+                specular_reflectance: tex(&b.specular_reflectance, "specular_reflectance")?,
+                specular_transmittance: tex(&b.specular_transmittance, "specular_transmittance")?,
             }),
             BsdfDesc::Roughdielectric(b) => {
                 let (alpha_u, alpha_v) = self.alphas(b.alpha, b.alpha_u, b.alpha_v, path)?;
@@ -214,14 +200,9 @@ impl Builder<'_> {
                     sample_visible: b.sample_visible,
                     int_ior,
                     ext_ior,
-                    specular_reflectance: spec(
-                        &b.specular_reflectance,
-                        Role::Reflectance,
-                        "specular_reflectance",
-                    )?,
-                    specular_transmittance: spec(
+                    specular_reflectance: tex(&b.specular_reflectance, "specular_reflectance")?,
+                    specular_transmittance: tex(
                         &b.specular_transmittance,
-                        Role::Reflectance,
                         "specular_transmittance",
                     )?,
                 })

@@ -10,6 +10,7 @@
 //! * the sensor's field of view as `fov` with its `fov_axis` (a `focal_length` resolved);
 //!   a thin lens' `focus_distance` filled in;
 //! * roughness as `alpha_u` and `alpha_v`;
+//! * a texture with every field (`color0`, `color1`, `to_uv` as one matrix);
 //! * presets resolved: named IORs to numbers, Sellmeier glasses to `B` and `C`, conductor
 //!   `material`s to tabulated η and k (and the perfect mirror to η = 0, k = 1);
 //! * references into `spectra` replaced by the spectrum (its meaning depends on the role of the
@@ -25,6 +26,7 @@ use crate::geometry::Transform;
 use crate::scene::Scene;
 use crate::scene::desc::*;
 use crate::spectrum::Spectrum;
+use crate::texture::Texture;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -118,9 +120,9 @@ impl Builder<'_> {
             // The default the builder chose (diffuse 0.5, or black for an emitter).
             None => match &scene.bsdfs[scene.shape_bsdf[i] as usize] {
                 Bsdf::Diffuse(bsdf::Diffuse {
-                    reflectance: Spectrum::Constant(v),
+                    reflectance: Texture::Spectrum(Spectrum::Constant(v)),
                 }) => BsdfRef::Inline(Box::new(BsdfDesc::Diffuse(DiffuseDesc {
-                    reflectance: SpectrumDesc::Value(*v),
+                    reflectance: SpectrumDesc::Value(*v).into(),
                 }))),
                 other => {
                     unreachable!("a shape's default BSDF is a constant diffuse, not {other:?}")
@@ -164,7 +166,8 @@ impl Builder<'_> {
     fn canonical_bsdf(&self, d: &BsdfDesc, path: &str) -> Result<BsdfDesc> {
         Ok(match d {
             BsdfDesc::Diffuse(b) => BsdfDesc::Diffuse(DiffuseDesc {
-                reflectance: self.resolved(&b.reflectance),
+                reflectance: self
+                    .canonical_texture(&b.reflectance, &format!("{path}.reflectance"))?,
             }),
             BsdfDesc::Conductor(b) => {
                 let (eta, k) = self.canonical_eta_k(&b.material, &b.eta, &b.k, path)?;
@@ -172,7 +175,10 @@ impl Builder<'_> {
                     material: None,
                     eta: Some(eta),
                     k: Some(k),
-                    specular_reflectance: self.resolved(&b.specular_reflectance),
+                    specular_reflectance: self.canonical_texture(
+                        &b.specular_reflectance,
+                        &format!("{path}.specular_reflectance"),
+                    )?,
                 })
             }
             BsdfDesc::Roughconductor(b) => {
@@ -187,14 +193,23 @@ impl Builder<'_> {
                     material: None,
                     eta: Some(eta),
                     k: Some(k),
-                    specular_reflectance: self.resolved(&b.specular_reflectance),
+                    specular_reflectance: self.canonical_texture(
+                        &b.specular_reflectance,
+                        &format!("{path}.specular_reflectance"),
+                    )?,
                 })
             }
             BsdfDesc::Dielectric(b) => BsdfDesc::Dielectric(DielectricDesc {
                 int_ior: self.canonical_ior(&b.int_ior, &format!("{path}.int_ior"))?,
                 ext_ior: self.canonical_ior(&b.ext_ior, &format!("{path}.ext_ior"))?,
-                specular_reflectance: self.resolved(&b.specular_reflectance),
-                specular_transmittance: self.resolved(&b.specular_transmittance),
+                specular_reflectance: self.canonical_texture(
+                    &b.specular_reflectance,
+                    &format!("{path}.specular_reflectance"),
+                )?,
+                specular_transmittance: self.canonical_texture(
+                    &b.specular_transmittance,
+                    &format!("{path}.specular_transmittance"),
+                )?,
             }),
             BsdfDesc::Roughdielectric(b) => {
                 let (alpha_u, alpha_v) = self.alphas(b.alpha, b.alpha_u, b.alpha_v, path)?;
@@ -206,8 +221,14 @@ impl Builder<'_> {
                     sample_visible: b.sample_visible,
                     int_ior: self.canonical_ior(&b.int_ior, &format!("{path}.int_ior"))?,
                     ext_ior: self.canonical_ior(&b.ext_ior, &format!("{path}.ext_ior"))?,
-                    specular_reflectance: self.resolved(&b.specular_reflectance),
-                    specular_transmittance: self.resolved(&b.specular_transmittance),
+                    specular_reflectance: self.canonical_texture(
+                        &b.specular_reflectance,
+                        &format!("{path}.specular_reflectance"),
+                    )?,
+                    specular_transmittance: self.canonical_texture(
+                        &b.specular_transmittance,
+                        &format!("{path}.specular_transmittance"),
+                    )?,
                 })
             }
         })
@@ -238,6 +259,19 @@ impl Builder<'_> {
                 b: Some(b),
                 c: Some(c),
                 material: None,
+            }),
+        })
+    }
+
+    /// A reflectance-like parameter: a spectrum resolved, a texture with its defaults filled in
+    /// and its `to_uv` chain as one matrix.
+    fn canonical_texture(&self, d: &TextureDesc, path: &str) -> Result<TextureDesc> {
+        Ok(match d {
+            TextureDesc::Spectrum(s) => TextureDesc::Spectrum(self.resolved(s)),
+            TextureDesc::Checkerboard(c) => TextureDesc::Checkerboard(CheckerboardDesc {
+                color0: self.resolved(&c.color0),
+                color1: self.resolved(&c.color1),
+                to_uv: matrix(&self.to_uv(c, path)?),
             }),
         })
     }

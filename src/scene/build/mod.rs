@@ -2,8 +2,9 @@
 //! (errors carry the JSON path), loads meshes, builds the BVH and the light sampler.
 
 //!
-//! One `impl Builder` block per part of the description: [`spectrum`], [`transform`], [`bsdf`],
-//! [`shape`] and [`sensor`]; this file holds the value checks they share and [`build`] itself.
+//! One `impl Builder` block per part of the description: [`spectrum`], [`texture`],
+//! [`transform`], [`bsdf`], [`shape`] and [`sensor`]; this file holds the value checks they
+//! share and [`build`] itself.
 //! [`canonical`] writes out the description as the builder reads it.
 
 mod bsdf;
@@ -11,6 +12,7 @@ mod canonical;
 mod sensor;
 mod shape;
 mod spectrum;
+mod texture;
 mod transform;
 
 pub use canonical::canonical;
@@ -137,13 +139,13 @@ impl Builder<'_> {
                 // Mitsuba: black for emitters, diffuse 0.5 otherwise.
                 None if emitter.is_some() => *black.get_or_insert_with(|| {
                     self.bsdfs.push(Bsdf::Diffuse(Diffuse {
-                        reflectance: Spectrum::Constant(0.0),
+                        reflectance: Spectrum::Constant(0.0).into(),
                     }));
                     (self.bsdfs.len() - 1) as u32
                 }),
                 None => *grey.get_or_insert_with(|| {
                     self.bsdfs.push(Bsdf::Diffuse(Diffuse {
-                        reflectance: Spectrum::Constant(0.5),
+                        reflectance: Spectrum::Constant(0.5).into(),
                     }));
                     (self.bsdfs.len() - 1) as u32
                 }),

@@ -100,11 +100,11 @@ fn defaults_are_filled_in() {
     assert!(!sphere.common.flip_normals && sphere.common.emitter.is_none());
     // The default BSDF: diffuse 0.5, or black under an emitter (Mitsuba's defaults).
     let reflectance = |i| match shape_bsdf(&c, i) {
-        BsdfDesc::Diffuse(d) => d.reflectance.clone(),
+        BsdfDesc::Diffuse(d) => d.reflectance.as_spectrum().cloned(),
         other => panic!("{other:?}"),
     };
-    assert_eq!(reflectance(0), SpectrumDesc::Value(0.5));
-    assert_eq!(reflectance(1), SpectrumDesc::Value(0.0));
+    assert_eq!(reflectance(0), Some(SpectrumDesc::Value(0.5)));
+    assert_eq!(reflectance(1), Some(SpectrumDesc::Value(0.0)));
     let e = c.shapes[1].common.emitter.as_ref().unwrap();
     assert_eq!(e.radiance, SpectrumDesc::Value(1.0));
     match shape_bsdf(&c, 2) {
@@ -121,7 +121,10 @@ fn defaults_are_filled_in() {
             assert_eq!(b.material, None);
             assert_eq!(b.eta, Some(SpectrumDesc::Value(0.0)));
             assert_eq!(b.k, Some(SpectrumDesc::Value(1.0)));
-            assert_eq!(b.specular_reflectance, SpectrumDesc::Value(1.0));
+            assert_eq!(
+                b.specular_reflectance.as_spectrum(),
+                Some(&SpectrumDesc::Value(1.0))
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -222,11 +225,81 @@ fn spectra_are_inlined_and_bsdfs_stay_shared() {
     };
     assert!(matches!(&c.shapes[0].common.bsdf, Some(BsdfRef::Id(id)) if id == "matte"));
     assert!(
-        matches!(&c.bsdfs["matte"], BsdfDesc::Diffuse(d) if d.reflectance == SpectrumDesc::Value(0.3))
+        matches!(&c.bsdfs["matte"], BsdfDesc::Diffuse(d) if d.reflectance.as_spectrum() == Some(&SpectrumDesc::Value(0.3)))
     );
     assert!(c.bsdfs.contains_key("spare"));
     assert_eq!(c.shapes[0].common.emitter.as_ref().unwrap().radiance, warm);
     assert!(matches!(&c.emitters[0], EmitterDesc::Point(p) if p.intensity == warm));
+}
+
+#[test]
+fn a_checkerboard_is_built_and_written_in_full() {
+    use crate::bsdf::{Bsdf, Diffuse};
+    use crate::texture::Texture;
+    use glam::Vec2;
+    let json = r#"{ "sensor": { "type": "perspective", "fov": 40 },
+        "spectra": { "grey": 0.3 },
+        "bsdfs": { "floor": { "type": "diffuse", "reflectance": { "type": "checkerboard",
+                       "color1": "grey", "to_uv": [{ "scale": [4, 2, 1] }, { "translate": [0.5, 0, 0] }] } },
+                   "metal": { "type": "conductor", "specular_reflectance": { "type": "checkerboard" } } },
+        "shapes": [ { "type": "rectangle", "bsdf": "floor" }, { "type": "cube", "bsdf": "metal" } ] }"#;
+    let d = desc(json);
+    let scene = build(&d, Path::new(FILE), Path::new(".")).unwrap();
+    let Bsdf::Diffuse(Diffuse {
+        reflectance: Texture::Checkerboard(floor),
+    }) = &scene.bsdfs[scene.shape_bsdf[0] as usize]
+    else {
+        panic!("{:?}", scene.bsdfs)
+    };
+    // Mitsuba's default color0 and the named color1; to_uv = S·T applied to (u, v, 0).
+    assert_eq!(
+        (&floor.color0, &floor.color1),
+        (&Spectrum::Constant(0.4), &Spectrum::Constant(0.3))
+    );
+    let p = floor.to_uv.transform_point2(Vec2::new(0.25, 0.5));
+    assert!((p - Vec2::new(3.0, 1.0)).abs().max_element() < 1e-6, "{p}");
+    let Bsdf::Conductor(metal) = &scene.bsdfs[scene.shape_bsdf[1] as usize] else {
+        panic!("{:?}", scene.bsdfs)
+    };
+    assert!(
+        matches!(&metal.specular_reflectance, Texture::Checkerboard(c)
+        if c.color0 == Spectrum::Constant(0.4) && c.color1 == Spectrum::Constant(0.2)
+            && c.to_uv == glam::Affine2::IDENTITY)
+    );
+
+    // The canonical form: every field, the named spectrum inlined, to_uv as one matrix.
+    let c = canon(json);
+    let BsdfDesc::Diffuse(DiffuseDesc {
+        reflectance: TextureDesc::Checkerboard(cb),
+    }) = &c.bsdfs["floor"]
+    else {
+        panic!("{:?}", c.bsdfs["floor"])
+    };
+    assert_eq!(
+        (&cb.color0, &cb.color1),
+        (&SpectrumDesc::Value(0.4), &SpectrumDesc::Value(0.3))
+    );
+    assert_eq!(
+        rows(&cb.to_uv),
+        [
+            [4.0, 0.0, 0.0, 2.0],
+            [0.0, 2.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0]
+        ]
+    );
+    let BsdfDesc::Conductor(m) = &c.bsdfs["metal"] else {
+        panic!("{:?}", c.bsdfs["metal"])
+    };
+    let TextureDesc::Checkerboard(mc) = &m.specular_reflectance else {
+        panic!("{:?}", m.specular_reflectance)
+    };
+    assert_eq!(rows(&mc.to_uv), IDENTITY);
+    // It reads back as the same scene.
+    let text = serde_json::to_string(&c).unwrap();
+    let again = build(&desc(&text), Path::new(FILE), Path::new(".")).unwrap();
+    assert_eq!(again.bsdfs, scene.bsdfs);
+    assert_eq!(text, serde_json::to_string(&canon(&text)).unwrap());
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! BSDFs: `bsdfs` entries and `shapes[i].bsdf`.
 
-use super::{SpectrumDesc, V3, json_kind, unit, yes};
+use super::{SpectrumDesc, TextureDesc, V3, json_kind, yes};
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -49,10 +49,13 @@ tagged_enum!(BsdfDesc, "bsdf", {
 #[serde(deny_unknown_fields)]
 pub struct DiffuseDesc {
     #[serde(default = "half")]
-    pub reflectance: SpectrumDesc,
+    pub reflectance: TextureDesc,
 }
-fn half() -> SpectrumDesc {
-    SpectrumDesc::Value(0.5)
+fn half() -> TextureDesc {
+    TextureDesc::Spectrum(SpectrumDesc::Value(0.5))
+}
+fn one() -> TextureDesc {
+    TextureDesc::Spectrum(SpectrumDesc::Value(1.0))
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -65,8 +68,8 @@ pub struct ConductorDesc {
     pub eta: Option<SpectrumDesc>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k: Option<SpectrumDesc>,
-    #[serde(default = "unit")]
-    pub specular_reflectance: SpectrumDesc,
+    #[serde(default = "one")]
+    pub specular_reflectance: TextureDesc,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,8 +99,8 @@ pub struct RoughConductorDesc {
     pub eta: Option<SpectrumDesc>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k: Option<SpectrumDesc>,
-    #[serde(default = "unit")]
-    pub specular_reflectance: SpectrumDesc,
+    #[serde(default = "one")]
+    pub specular_reflectance: TextureDesc,
 }
 
 /// An index of refraction: a number, a named preset (Mitsuba's table: `bk7`, `air`, `water`, …),
@@ -163,10 +166,10 @@ pub struct DielectricDesc {
     pub int_ior: IorDesc,
     #[serde(default = "air")]
     pub ext_ior: IorDesc,
-    #[serde(default = "unit")]
-    pub specular_reflectance: SpectrumDesc,
-    #[serde(default = "unit")]
-    pub specular_transmittance: SpectrumDesc,
+    #[serde(default = "one")]
+    pub specular_reflectance: TextureDesc,
+    #[serde(default = "one")]
+    pub specular_transmittance: TextureDesc,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -186,8 +189,8 @@ pub struct RoughDielectricDesc {
     pub int_ior: IorDesc,
     #[serde(default = "air")]
     pub ext_ior: IorDesc,
-    #[serde(default = "unit")]
-    pub specular_reflectance: SpectrumDesc,
-    #[serde(default = "unit")]
-    pub specular_transmittance: SpectrumDesc,
+    #[serde(default = "one")]
+    pub specular_reflectance: TextureDesc,
+    #[serde(default = "one")]
+    pub specular_transmittance: TextureDesc,
 }

@@ -5,7 +5,8 @@
 //! written out), which the Mitsuba converter (`tools/mitsuba_reference.py`) reads.
 //!
 //! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
-//! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`] and [`emitter`].
+//! [`transform`] (`to_world` chains), [`spectrum`], [`texture`], [`bsdf`], [`shape`] and
+//! [`emitter`].
 
 pub mod bsdf;
 pub mod emitter;
@@ -13,6 +14,7 @@ pub mod integrator;
 pub mod sensor;
 pub mod shape;
 pub mod spectrum;
+pub mod texture;
 pub mod transform;
 
 pub use bsdf::*;
@@ -21,6 +23,7 @@ pub use integrator::*;
 pub use sensor::*;
 pub use shape::*;
 pub use spectrum::*;
+pub use texture::*;
 pub use transform::*;
 
 use serde::{Deserialize, Serialize};
