@@ -115,6 +115,11 @@ def map_spectrum(s: Any, role: str) -> Any:
     raise AssertionError(f"not a canonical spectrum: {s}")
 
 
+def is_texture(v: Any) -> bool:
+    """A canonical reflectance-like value that is a texture rather than a spectrum."""
+    return isinstance(v, dict) and v.get("type") == "checkerboard"
+
+
 # ------------------------------------------------------------------------------------------------
 # Transforms
 
@@ -188,6 +193,8 @@ class Converter:
         self.warnings: list[str] = []
         self.notes = [f"scene read through `{self.neumann.exe} scene --canonical` (defaults, "
                       "presets and transforms as neumann resolves them)"]
+
+        self.canonical_bsdfs: dict = scene.get("bsdfs", {})
 
         out: dict[str, Any] = {"type": "scene"}
         out["integrator"] = self.integrator(scene["integrator"], "integrator")
@@ -322,7 +329,7 @@ class Converter:
         ty = v["type"]
         d: dict[str, Any] = {"type": ty}
         if ty == "diffuse":
-            d["reflectance"] = self.spectrum(v["reflectance"], f"{path}.reflectance", REFLECTANCE)
+            d["reflectance"] = self.texture(v["reflectance"], f"{path}.reflectance")
             return d
         if ty.startswith("rough"):
             d["distribution"] = v["distribution"]
@@ -340,11 +347,38 @@ class Converter:
             # Always both, explicitly: Mitsuba's defaults are bk7/air (§6.4).
             for key in ("int_ior", "ext_ior"):
                 d[key] = self.ior_value(v[key], f"{path}.{key}")
-            d["specular_transmittance"] = self.spectrum(v["specular_transmittance"],
-                                                        f"{path}.specular_transmittance", REFLECTANCE)
-        d["specular_reflectance"] = self.spectrum(v["specular_reflectance"],
-                                                  f"{path}.specular_reflectance", REFLECTANCE)
+            d["specular_transmittance"] = self.texture(v["specular_transmittance"],
+                                                       f"{path}.specular_transmittance")
+        d["specular_reflectance"] = self.texture(v["specular_reflectance"],
+                                                 f"{path}.specular_reflectance")
         return d
+
+    # --------------------------------------------------------------------------------------------
+    # textures
+
+    def texture(self, v: Any, path: str) -> Any:
+        """A reflectance-like parameter: a spectrum, or a texture whose colours are reflectances."""
+        if not is_texture(v):
+            return self.spectrum(v, path, REFLECTANCE)
+        # `checkerboard` (the only texture): the same lookup in both (scenes/README.md, Textures).
+        return {"type": "checkerboard",
+                "color0": self.spectrum(v["color0"], f"{path}.color0", REFLECTANCE),
+                "color1": self.spectrum(v["color1"], f"{path}.color1", REFLECTANCE),
+                "to_uv": self.uv_transform(v["to_uv"])}
+
+    def uv_transform(self, chain: list):
+        """A canonical `to_uv` (one 4x4 matrix, applied to (u, v, 0)) as Mitsuba's 3x3 affine map:
+        the upper-left 2x2 block and the first two entries of the translation column, which is
+        also what Mitsuba keeps of a 4x4 (`Transform4f::extract`)."""
+        (step,) = chain
+        m = np.array(step["matrix"], dtype=np.float64)
+        return self.mi.ScalarTransform3f([[m[0, 0], m[0, 1], m[0, 3]],
+                                          [m[1, 0], m[1, 1], m[1, 3]],
+                                          [0.0, 0.0, 1.0]])
+
+    def bsdf_has_texture(self, v: Any) -> bool:
+        b = self.canonical_bsdfs.get(v, {}) if isinstance(v, str) else v
+        return any(is_texture(x) for x in b.values())
 
     def warn_partial_table(self, s: Any, path: str):
         if isinstance(s, dict) and s["type"] == "spectrum" and isinstance(s["value"], list):
@@ -386,6 +420,11 @@ class Converter:
                 # radius (or flips the normals for a mirroring transform).
                 raise ConvertError(f"{path}.to_world", "a sphere's to_world must be a rotation, uniform "
                                                        "positive scale and translation (Mitsuba cannot do ellipsoids)")
+            if self.bsdf_has_texture(v["bsdf"]) and not np.allclose(a, np.sqrt(s2) * np.eye(3), atol=1e-6 * np.sqrt(s2)):
+                # Mitsuba's sphere uv is in object space and turns with to_world; neumann folds
+                # to_world into centre and radius, so its uv would not turn.
+                raise ConvertError(f"{path}.to_world", "a textured sphere's to_world must not rotate: "
+                                                       "neumann's sphere uv ignores the rotation, Mitsuba's follows it")
         elif ty in ("obj", "ply"):
             d["filename"] = v["filename"]  # absolute in the canonical form
             # Passed as neumann has them (both follow Mitsuba: smooth angle-weighted vertex

@@ -409,6 +409,51 @@ class Runner:
                 dn = [sp.sellmeier(x.lo, *glasses[0]) - sp.sellmeier(x.hi, *glasses[0]) for x in bs]
                 self.expect("bands equal in n", max(dn) / min(dn) < 1.6, f"dn ratio {max(dn) / min(dn):.2f}")
 
+        # --- textures ---------------------------------------------------------------------------
+        to_uv = [{"scale": [4, 2, 1]}, {"rotate": {"axis": [0, 0, 1], "angle": 30}}, {"translate": [0.1, -0.3, 0]}]
+        checker = {"type": "checkerboard", "color0": {"type": "rgb", "value": [0.8, 0.3, 0.1]}, "color1": 0.1,
+                   "to_uv": to_uv}
+
+        def check_checker(c):
+            d = c.template["shape_000"]["bsdf"]["reflectance"]
+            tex = mi.load_dict(d)
+            import drjit as dr
+            m = np.array(c.canonical["shapes"][0]["bsdf"]["reflectance"]["to_uv"][0]["matrix"], np.float64)
+            c0 = self.eval_texture(d["color0"], np.array([550.0]))[0]
+            rng = np.random.default_rng(5)
+            uvs = rng.uniform(-2, 2, (64, 2))
+            bad = []
+            for u, v in uvs:
+                x, y = (m @ [u, v, 0.0, 1.0])[:2]
+                fx, fy = x - np.floor(x), y - np.floor(y)
+                if min(abs(fx - 0.5), abs(fy - 0.5), fx, fy, 1 - fx, 1 - fy) < 1e-4:
+                    continue  # too close to a cell boundary for f32 against f64
+                want = c0 if (fx > 0.5) == (fy > 0.5) else 0.1
+                si = dr.zeros(mi.SurfaceInteraction3f)
+                si.uv = mi.Point2f(u, v)
+                si.wavelengths = mi.Spectrum([550.0] * 4)
+                got = np.array(tex.eval(si)).ravel()[0]
+                if abs(got - want) > 1e-5:
+                    bad.append((u, v, got, want))
+            self.expect("checkerboard cells", not bad, str(bad[:3]))
+        self.ok("checkerboard", refl(checker), check_checker)
+        self.ok("checkerboard defaults", bsdf({"type": "conductor", "specular_reflectance": {"type": "checkerboard"}}),
+                lambda c: self.expect("checkerboard defaults", {k: c.template["shape_000"]["bsdf"]["specular_reflectance"][k]
+                                                                for k in ("color0", "color1")} == {"color0": 0.4, "color1": 0.2}))
+        self.ok("checkerboard dielectric", bsdf({"type": "roughdielectric", "specular_transmittance": checker,
+                                                 "specular_reflectance": {"type": "checkerboard", "color1": "c"}}) | {"spectra": {"c": 0.7}})
+        self.err("checkerboard field", refl({"type": "checkerboard", "scale": 2}), "shapes[0].bsdf.reflectance.scale", "unknown field")
+        self.err("checkerboard colour", refl({"type": "checkerboard", "color0": 1.5}), "shapes[0].bsdf.reflectance.color0", "[0, 1]")
+        self.err("checkerboard to_uv", refl({"type": "checkerboard", "to_uv": [{"scale": 0}]}), "shapes[0].bsdf.reflectance.to_uv[0].scale", "non-zero")
+        textured_sphere = {"type": "sphere", "bsdf": {"type": "diffuse", "reflectance": checker}}
+        self.ok("textured sphere", with_(b, "shapes.0", dict(textured_sphere, to_world=[{"translate": [1, 0, 0]}, {"scale": 2}])))
+        self.err("textured sphere rotated", with_(b, "shapes.0", dict(textured_sphere, to_world=[{"rotate": {"axis": [0, 1, 0], "angle": 20}}])),
+                 "shapes[0].to_world", "must not rotate")
+        self.err("textured sphere rotated (by id)", with_(with_(b, "bsdfs", {"t": textured_sphere["bsdf"]}), "shapes.0",
+                                                          {"type": "sphere", "bsdf": "t", "to_world": [{"rotate": {"axis": [1, 0, 0], "angle": 90}}]}),
+                 "shapes[0].to_world", "must not rotate")
+        self.ok("plain sphere rotated", with_(b, "shapes.0", {"type": "sphere", "to_world": [{"rotate": {"axis": [0, 1, 0], "angle": 20}}]}))
+
         # --- shapes -----------------------------------------------------------------------------
         self.ok("sphere", with_(b, "shapes.0", {"type": "sphere", "center": [0, 1, 0], "radius": 0.5, "to_world": [{"scale": 2}], "flip_normals": True}))
         self.err("sphere nonuniform", with_(b, "shapes.0", {"type": "sphere", "to_world": [{"scale": [1, 2, 1]}]}), "shapes[0].to_world", "only uniform scale")
