@@ -1,8 +1,17 @@
 //! Checkerboard (Mitsuba's `checkerboard` texture): two spectra in alternating cells of uv space.
 //!
-//! ```json
-//! { "type": "checkerboard", "color0": 0.8, "color1": { "type": "rgb", "value": [0.1, 0.2, 0.6] },
-//!   "to_uv": [{ "scale": [4, 4, 1] }] }
+//! ```
+//! # use neumann::{bsdf::Bsdf, texture::Texture};
+//! let texture = r#"{ "type": "checkerboard", "color0": 0.8,
+//!                    "color1": { "type": "rgb", "value": [0.1, 0.2, 0.6] },
+//!                    "to_uv": [{ "scale": [4, 4, 1] }] }"#;
+//! # let json = format!(r#"{{ "sensor": {{ "type": "perspective", "fov": 40 }},
+//! #     "shapes": [{{ "type": "rectangle",
+//! #                   "bsdf": {{ "type": "diffuse", "reflectance": {texture} }} }}] }}"#);
+//! # let scene = neumann::scene::load_str(&json, "t.json".as_ref(), ".".as_ref()).unwrap();
+//! # let Bsdf::Diffuse(d) = &scene.bsdfs[0] else { panic!() };
+//! # let Texture::Checkerboard(c) = &d.reflectance else { panic!() };
+//! # assert!(!c.is_color0(glam::Vec2::new(0.2, 0.05)));
 //! ```
 //! | name | type | default |
 //! |---|---|---|
