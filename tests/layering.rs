@@ -7,8 +7,8 @@
 //! | 0 | `geometry`, `sampling` | vectors, frames, rays; random numbers, warps, statistics |
 //! | 1 | `anim` | keyframed transforms (what moving shapes, lights and cameras read) |
 //! | 2 | `spectrum`, `shape`, `camera` | spectra; shapes and their hits; the camera sample |
-//! | 3 | `bsdf`, `film`, `accel` | scattering; the film; the aggregate over shapes |
-//! | 4 | `light`, `compare` | emitters (sampled through the aggregate); image statistics |
+//! | 3 | `texture`, `film`, `accel` | spectra over surfaces; the film; the aggregate over shapes |
+//! | 4 | `bsdf`, `light`, `compare` | scattering; emitters (sampled through the aggregate); image statistics |
 //! | 5 | `scene` | the world and its description |
 //! | 6 | `integrator` | estimators over a scene |
 //! | 7 | `render` | settings, the render loop |
@@ -25,9 +25,10 @@ const LAYERS: &[(&str, u32)] = &[
     ("spectrum", 2),
     ("shape", 2),
     ("camera", 2),
-    ("bsdf", 3),
+    ("texture", 3),
     ("film", 3),
     ("accel", 3),
+    ("bsdf", 4),
     ("light", 4),
     ("compare", 4),
     ("scene", 5),

@@ -250,6 +250,7 @@ fn instances_match_brute_force_at_each_time() {
                 center: Vec3::new(0.2, 0.0, 0.0),
                 radius: 0.2,
                 flip_normals: false,
+                rotation: None,
             }),
             keys(
                 Mat4::IDENTITY,

@@ -24,7 +24,7 @@
 //!   *geometric* normal to `pdf_direction` when a BSDF ray hits an emitter; do the same to agree.
 //!
 //! ```text
-//! Shape::new(ShapeKind::Sphere(Sphere { center, radius, flip_normals }))  -> Result<Shape, ShapeError>
+//! Shape::new(ShapeKind::Sphere(Sphere { center, radius, flip_normals, rotation: None }))  -> Result<Shape, ShapeError>
 //! Shape::new(ShapeKind::Disk(Disk::new(to_world, flip_normals)?))        // unit disk z=0, normal +z
 //! Shape::new(ShapeKind::Mesh(Mesh::rectangle(&to_world)))                // Mitsuba's `rectangle`
 //! Shape::new(ShapeKind::Mesh(Mesh::cube(&to_world)))                     // Mitsuba's `cube`
@@ -308,6 +308,7 @@ impl Shape {
             center,
             radius,
             flip_normals,
+            rotation: None,
         }))
     }
 

@@ -6,6 +6,7 @@
 //! | `center` | point | (0,0,0) | world |
 //! | `radius` | float | 1 | world |
 //! | `flip_normals` | bool | false | |
+//! | `rotation` | orthonormal 3×3 | none (identity) | orientation of the sphere's own frame: uv is that of the direction taken back to it (Mitsuba's sphere uv is in object space, so it turns with a rotation in `to_world`) |
 
 use super::SurfaceInteraction;
 use super::{
@@ -13,7 +14,7 @@ use super::{
 };
 use crate::geometry::{Aabb, Frame, RAY_EPSILON, Ray, surface_epsilon};
 use crate::sampling::warp;
-use glam::{Vec2, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// A sphere in world space; normals point outward unless `flip_normals`.
@@ -22,6 +23,8 @@ pub struct Sphere {
     pub center: Vec3,
     pub radius: f32,
     pub flip_normals: bool,
+    /// The orientation of the object frame in which uv is measured (`None`: the world's).
+    pub rotation: Option<Mat3>,
 }
 
 impl Sphere {
@@ -109,8 +112,19 @@ impl Sphere {
         }
     }
 
-    /// `uv = (φ/2π, θ/π)` and `∂p/∂u = 2π r (−y, x, 0)` of the unit local direction `n`.
+    /// `uv = (φ/2π, θ/π)` and `∂p/∂u = 2π r (−y, x, 0)` of the unit direction `n`, measured in
+    /// the sphere's own frame (`rotation`ᵀ·n; ∂p/∂u turned back to the world).
     fn uv_dpdu(&self, n: Vec3) -> (Vec2, Vec3) {
+        match self.rotation {
+            None => self.uv_dpdu_local(n),
+            Some(r) => {
+                let (uv, dpdu) = self.uv_dpdu_local(r.transpose() * n);
+                (uv, r * dpdu)
+            }
+        }
+    }
+
+    fn uv_dpdu_local(&self, n: Vec3) -> (Vec2, Vec3) {
         let theta = n.z.clamp(-1.0, 1.0).acos();
         let mut phi = n.y.atan2(n.x);
         if phi < 0.0 {

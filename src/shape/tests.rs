@@ -672,6 +672,7 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
                     center: Vec3::new(0.2, 0.0, 0.1),
                     radius: 0.5,
                     flip_normals: false,
+                    rotation: None,
                 }),
                 Mat4::from_translation(Vec3::new(-0.5, 0.0, 2.5))
                     * Mat4::from_scale(Vec3::splat(1.5)),
@@ -686,6 +687,7 @@ fn pdf_cases() -> Vec<(&'static str, Shape, Vec3)> {
                     center: Vec3::ZERO,
                     radius: 1.0,
                     flip_normals: true,
+                    rotation: None,
                 }),
                 Mat4::from_translation(Vec3::new(-0.2, 0.0, 0.0)),
                 Mat4::from_translation(Vec3::new(0.4, 0.1, 0.0))
@@ -770,14 +772,17 @@ fn animated_shapes_are_their_static_copies_at_each_time() {
                 center: Vec3::new(0.1, 0.2, 0.0),
                 radius: 0.7,
                 flip_normals: false,
+                rotation: None,
             }),
             &uniform,
             |t| {
-                Shape::sphere(
-                    t.point(Vec3::new(0.1, 0.2, 0.0)),
-                    0.7 * t.m.x_axis.truncate().length(),
-                    false,
-                )
+                Shape::new(ShapeKind::Sphere(Sphere {
+                    center: t.point(Vec3::new(0.1, 0.2, 0.0)),
+                    radius: 0.7 * t.m.x_axis.truncate().length(),
+                    flip_normals: false,
+                    // uv in the sphere's own frame, as the scene builder sets it.
+                    rotation: Some(Mat3::from_mat4(t.m) * (1.0 / t.m.x_axis.truncate().length())),
+                }))
                 .unwrap()
             },
             true,
@@ -844,16 +849,12 @@ fn animated_shapes_are_their_static_copies_at_each_time() {
                 h.ns,
                 e.ns
             );
-            // A static sphere is stored by centre and radius, so its uv frame is the world's;
-            // an animated one turns its uv with it (as Mitsuba's object-space uv).
-            if name != "sphere" {
-                assert!(
-                    (h.uv - e.uv).length() < 1e-4,
-                    "{name}: uv {} vs {}",
-                    h.uv,
-                    e.uv
-                );
-            }
+            assert!(
+                (h.uv - e.uv).length() < 1e-4,
+                "{name}: uv {} vs {}",
+                h.uv,
+                e.uv
+            );
             assert!(h.offset > 0.0 && h.offset < 1e-3);
             if same_pdf {
                 let r = o;

@@ -259,7 +259,10 @@ mod tests {
         );
         let m = ReferenceMeta::read(&p).unwrap();
         assert_eq!(m.frame, Some(12));
-        assert_eq!(m.describe(), "512 spp, 16 passes, frame 12, llvm_ad_spectral");
+        assert_eq!(
+            m.describe(),
+            "512 spp, 16 passes, frame 12, llvm_ad_spectral"
+        );
         // Not a record of the tool, or not JSON: no metadata, not an error.
         assert_eq!(
             ReferenceMeta::read(&write("other.json", r#"{"spp": 3}"#)),

@@ -122,6 +122,11 @@ def map_spectrum(s: Any, role: str) -> Any:
     raise AssertionError(f"not a canonical spectrum: {s}")
 
 
+def is_texture(v: Any) -> bool:
+    """A canonical reflectance-like value that is a texture rather than a spectrum."""
+    return isinstance(v, dict) and v.get("type") == "checkerboard"
+
+
 # ------------------------------------------------------------------------------------------------
 # Transforms
 
@@ -273,6 +278,8 @@ class Converter:
         self.moves: list[Move] = []
         self.notes = [f"scene read through `{self.neumann.exe} scene --canonical` (defaults, "
                       "presets and transforms as neumann resolves them)"]
+
+        self.canonical_bsdfs: dict = scene.get("bsdfs", {})
 
         out: dict[str, Any] = {"type": "scene"}
         out["integrator"] = self.integrator(scene["integrator"], "integrator")
@@ -433,7 +440,7 @@ class Converter:
         ty = v["type"]
         d: dict[str, Any] = {"type": ty}
         if ty == "diffuse":
-            d["reflectance"] = self.spectrum(v["reflectance"], f"{path}.reflectance", REFLECTANCE)
+            d["reflectance"] = self.texture(v["reflectance"], f"{path}.reflectance")
             return d
         if ty.startswith("rough"):
             d["distribution"] = v["distribution"]
@@ -451,11 +458,34 @@ class Converter:
             # Always both, explicitly: Mitsuba's defaults are bk7/air (§6.4).
             for key in ("int_ior", "ext_ior"):
                 d[key] = self.ior_value(v[key], f"{path}.{key}")
-            d["specular_transmittance"] = self.spectrum(v["specular_transmittance"],
-                                                        f"{path}.specular_transmittance", REFLECTANCE)
-        d["specular_reflectance"] = self.spectrum(v["specular_reflectance"],
-                                                  f"{path}.specular_reflectance", REFLECTANCE)
+            d["specular_transmittance"] = self.texture(v["specular_transmittance"],
+                                                       f"{path}.specular_transmittance")
+        d["specular_reflectance"] = self.texture(v["specular_reflectance"],
+                                                 f"{path}.specular_reflectance")
         return d
+
+    # --------------------------------------------------------------------------------------------
+    # textures
+
+    def texture(self, v: Any, path: str) -> Any:
+        """A reflectance-like parameter: a spectrum, or a texture whose colours are reflectances."""
+        if not is_texture(v):
+            return self.spectrum(v, path, REFLECTANCE)
+        # `checkerboard` (the only texture): the same lookup in both (scenes/README.md, Textures).
+        return {"type": "checkerboard",
+                "color0": self.spectrum(v["color0"], f"{path}.color0", REFLECTANCE),
+                "color1": self.spectrum(v["color1"], f"{path}.color1", REFLECTANCE),
+                "to_uv": self.uv_transform(v["to_uv"])}
+
+    def uv_transform(self, chain: list):
+        """A canonical `to_uv` (one 4x4 matrix, applied to (u, v, 0)) as Mitsuba's 3x3 affine map:
+        the upper-left 2x2 block and the first two entries of the translation column, which is
+        also what Mitsuba keeps of a 4x4 (`Transform4f::extract`)."""
+        (step,) = chain
+        m = np.array(step["matrix"], dtype=np.float64)
+        return self.mi.ScalarTransform3f([[m[0, 0], m[0, 1], m[0, 3]],
+                                          [m[1, 0], m[1, 1], m[1, 3]],
+                                          [0.0, 0.0, 1.0]])
 
     def warn_partial_table(self, s: Any, path: str):
         if isinstance(s, dict) and s["type"] == "spectrum" and isinstance(s["value"], list):

@@ -6,7 +6,7 @@
 
 use super::{Builder, Result};
 use crate::anim::Motion;
-use crate::geometry::Transform;
+use crate::geometry::{Mat3, Transform};
 use crate::scene::desc::{ShapeDesc, ShapeKindDesc};
 use crate::shape::{self, Disk, Mesh, Shape, ShapeKind, Sphere};
 
@@ -36,10 +36,13 @@ impl Builder<'_> {
                 // Effective transform: to_world · translate(center) · scale(radius); the scale
                 // is uniform (checked above).
                 let sx = to_world.m.x_axis.truncate().length();
+                // A rotation turns the sphere's uv (Mitsuba's object-space uv).
+                let rotation = Mat3::from_mat4(to_world.m) * (1.0 / sx);
                 ShapeKind::Sphere(Sphere {
                     center: to_world.point(center),
                     radius: radius * sx,
                     flip_normals: flip,
+                    rotation: (!rotation.abs_diff_eq(Mat3::IDENTITY, 1e-6)).then_some(rotation),
                 })
             }
             ShapeKindDesc::Rectangle(_) => {

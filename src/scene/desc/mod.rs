@@ -5,8 +5,8 @@
 //! written out), which the Mitsuba converter (`tools/mitsuba_reference.py`) reads.
 //!
 //! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
-//! [`transform`] (`to_world` chains), [`spectrum`], [`bsdf`], [`shape`], [`emitter`] and
-//! [`animation`] (frame sequences).
+//! [`transform`] (`to_world` chains), [`spectrum`], [`texture`], [`bsdf`], [`shape`], [`emitter`]
+//! and [`animation`] (frame sequences).
 
 pub mod animation;
 pub mod bsdf;
@@ -15,6 +15,7 @@ pub mod integrator;
 pub mod sensor;
 pub mod shape;
 pub mod spectrum;
+pub mod texture;
 pub mod transform;
 
 pub use animation::*;
@@ -24,6 +25,7 @@ pub use integrator::*;
 pub use sensor::*;
 pub use shape::*;
 pub use spectrum::*;
+pub use texture::*;
 pub use transform::*;
 
 use serde::{Deserialize, Serialize};
