@@ -1,0 +1,312 @@
+#!/usr/bin/env python3
+"""Speed against accuracy: neumann and Mitsuba 3.9.1 on the same scenes, same machine, same run
+(issue 9). Run with the tools venv (tools/setup_venv.sh; matplotlib for the charts):
+
+    export DRJIT_LIBLLVM_PATH="$(bash tools/setup_llvm.sh)"
+    tools/.venv/bin/python tools/bench.py                     # every validation scene, full ladder
+    tools/.venv/bin/python tools/bench.py --scenes cornell_box --ladder 16,64,256 --repeats 3
+    tools/.venv/bin/python tools/bench.py --quick             # a smoke test into a temp dir
+
+For every scene with a committed reference (validation/references) and every spp of the ladder,
+in turn (renderers interleaved, point by point, so machine drift hits both alike):
+* neumann: `target/release/neumann render SCENE --spp S --seed 10⁶+r`, timed as a whole process
+  (scene load and BVH build included); its own "M rays/s" is recorded.
+* Mitsuba `llvm_ad_spectral`, in this process, once per sampler (`independent`, Mitsuba's default,
+  and `stratified`, `multijitter`, `ldsampler`): the scene is loaded once per sampler and rendered
+  once untimed first, so the JIT compilation (timed, reported separately) is excluded, then
+  rendered with seeds 10⁶+r (disjoint from the references' seeds 0..). Mitsuba's LLVM backend keeps
+  both cores busy only for launches of ≳ 16 M paths; below that a launch measures its overhead. So
+  the time of a point with W·H·S < 16 M is measured on one launch of S' = ⌈16 M / (W·H)⌉ spp and
+  scaled by S/S' (the throughput a large launch reaches), while its relMSE comes from its own
+  S-spp render; the CSV marks such points `scaled`.
+* relMSE of each image against the committed reference (`neumann compare`'s definition, mean
+  over pixels of (a−b)²/(b²+0.01), averaged over R, G, B), and the reference's own noise floor
+  mean(var/(ref²+0.01)) (a render cannot measure below it).
+Dispersive and animated scenes are charted for neumann alone: Mitsuba has neither dispersion nor
+motion blur (their references are sums over bands / time averages of static renders).
+
+Outputs in --out (default validation/bench): `<scene>.csv`, `<scene>.png` (relMSE against
+seconds and against spp, log–log, with the 1/spp slope and the reference floor), and README.md
+(per scene: time to reach relMSE 1e-2 and 1e-3 per renderer/sampler, by log–log interpolation,
+the efficiency ratio neumann ÷ Mitsuba, machine, date, commit).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import platform
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "tools"))
+
+SAMPLERS = ["independent", "stratified", "multijitter", "ldsampler"]
+SEED_BASE = 1_000_000
+BIG_LAUNCH = 16 * 1024 * 1024
+EPS = 1e-2
+RAYS = re.compile(r"([0-9.]+) M rays/s")
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except Exception:
+        return "unknown"
+
+
+def machine() -> str:
+    cpu = platform.processor() or "cpu"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def rel_mse(img: np.ndarray, ref: np.ndarray) -> float:
+    """neumann compare's relMSE (ε = 0.01), averaged over R, G, B."""
+    return float(np.mean((img - ref) ** 2 / (ref * ref + EPS)))
+
+
+def read_rgb(mi, path: Path) -> np.ndarray:
+    """R, G, B of an EXR as float64 (H, W, 3), whatever other channels it holds."""
+    bmp = mi.Bitmap(str(path))
+    names = [c for c in bmp.channel_names()] if hasattr(bmp, "channel_names") else None
+    arr = np.array(bmp, dtype=np.float64)
+    if arr.ndim == 2:
+        arr = arr[:, :, None]
+    if names and all(n in names for n in ("R", "G", "B")):
+        return np.stack([arr[:, :, names.index(n)] for n in ("R", "G", "B")], axis=-1)
+    return arr[:, :, :3]
+
+
+class Bench:
+    def __init__(self, a, mi, dr, conv_mod):
+        self.a, self.mi, self.dr = a, mi, dr
+        self.converter = conv_mod.Converter(mi, a.neumann, REPO)
+        self.tmp = Path(tempfile.mkdtemp(prefix="neumann_bench_"))
+
+    # -- neumann -------------------------------------------------------------------------------
+    def neumann_point(self, scene: Path, spp: int, rep: int, ref: np.ndarray, extra: list[str]):
+        out = self.tmp / "n.exr"
+        cmd = [self.a.neumann, "render", str(scene), "--spp", str(spp), "--seed",
+               str(SEED_BASE + rep), "-o", str(out)] + extra
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        dt = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise SystemExit(f"bench: {' '.join(cmd)}: {p.stderr.strip()}")
+        m = RAYS.search(p.stderr)
+        img = read_rgb(self.mi, out)
+        return dt, rel_mse(img, ref), float(m.group(1)) * 1e6 if m else None
+
+    # -- Mitsuba -------------------------------------------------------------------------------
+    def mitsuba_scene(self, conv, sampler: str, spp: int):
+        d = conv.dict()
+        d["sensor"]["sampler"] = {"type": sampler, "sample_count": spp}
+        t0 = time.perf_counter()
+        scene = self.mi.load_dict(d)
+        return scene, time.perf_counter() - t0
+
+    def mitsuba_render(self, scene, spp: int, seed: int) -> tuple[np.ndarray, float]:
+        t0 = time.perf_counter()
+        img = self.mi.render(scene, spp=spp, seed=seed)
+        arr = np.array(img, dtype=np.float64)  # forces evaluation
+        return arr, time.perf_counter() - t0
+
+
+def interp_time(points: list[tuple[float, float]], target: float) -> float | None:
+    """Seconds to reach `target` relMSE, by log–log interpolation of (seconds, relMSE) points
+    sorted by time; None if the curve never gets there."""
+    pts = sorted(points)
+    for (t0, e0), (t1, e1) in zip(pts, pts[1:]):
+        if e0 >= target >= e1 and e0 > 0 and e1 > 0 and e0 != e1:
+            f = (math.log(e0) - math.log(target)) / (math.log(e0) - math.log(e1))
+            return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+    if pts and pts[0][1] <= target:
+        return pts[0][0]
+    return None
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Per (renderer, sampler): mean seconds and relMSE per spp over the repeats."""
+    by: dict = {}
+    for r in rows:
+        k = (r["renderer"], r["sampler"])
+        by.setdefault(k, {}).setdefault(int(r["spp"]), []).append((float(r["seconds"]), float(r["rel_mse"])))
+    out = {}
+    for k, d in by.items():
+        out[k] = [(spp, float(np.mean([x[0] for x in v])), float(np.mean([x[1] for x in v])))
+                  for spp, v in sorted(d.items())]
+    return out
+
+
+def chart(path: Path, scene: str, curves: dict, floor: float):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4))
+    for (renderer, sampler), pts in sorted(curves.items()):
+        label = renderer if renderer == "neumann" else f"Mitsuba {sampler}"
+        style = "-o" if renderer == "neumann" else "--s"
+        ax0.loglog([p[1] for p in pts], [p[2] for p in pts], style, label=label, ms=3)
+        ax1.loglog([p[0] for p in pts], [p[2] for p in pts], style, label=label, ms=3)
+    n = curves.get(("neumann", "independent"))
+    if n:
+        s0, e0 = n[0][0], n[0][2]
+        xs = [p[0] for p in n]
+        ax1.loglog(xs, [e0 * s0 / s for s in xs], ":", color="grey", label="∝ 1/spp")
+    for ax in (ax0, ax1):
+        ax.axhline(floor, color="black", lw=0.8, ls="-.", label="reference noise floor")
+        ax.set_ylabel("relMSE")
+        ax.grid(True, which="both", alpha=0.3)
+    ax0.set_xlabel("seconds (wall)")
+    ax1.set_xlabel("samples per pixel")
+    ax0.set_title(f"{scene}: relMSE against time")
+    ax1.set_title(f"{scene}: relMSE against spp")
+    ax1.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes", nargs="*", help="scene names (default: every scene with a reference)")
+    ap.add_argument("--ladder", default="16,64,256,1024", help="spp ladder (comma-separated)")
+    ap.add_argument("--repeats", type=int, default=2, help="renders per point")
+    ap.add_argument("--samplers", default=",".join(SAMPLERS), help="Mitsuba samplers")
+    ap.add_argument("--threads", type=int, default=None, help="threads for both renderers")
+    ap.add_argument("--out", type=Path, default=REPO / "validation" / "bench")
+    ap.add_argument("--neumann", default=str(REPO / "target" / "release" / "neumann"))
+    ap.add_argument("--quick", action="store_true", help="cornell_box, ladder 4,16, 1 repeat, temp dir")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.scenes = a.scenes or ["cornell_box"]
+        a.ladder, a.repeats = "4,16", 1
+        a.samplers = "independent,multijitter"
+        a.out = Path(tempfile.mkdtemp(prefix="neumann_bench_quick_"))
+    ladder = [int(x) for x in a.ladder.split(",")]
+    samplers = [s for s in a.samplers.split(",") if s]
+    if not Path(a.neumann).exists():
+        raise SystemExit(f"bench: {a.neumann} not found (cargo build --release)")
+    if a.threads:
+        os.environ["RAYON_NUM_THREADS"] = str(a.threads)
+
+    from neumann_mitsuba.cli import resolve_variant, setup_mitsuba
+    from neumann_mitsuba import convert as conv_mod
+    variant, notes = resolve_variant("llvm_ad_spectral")
+    for n in notes:
+        print(f"warning: {n}", file=sys.stderr)
+    mi, dr = setup_mitsuba(variant, a.threads)
+    bench = Bench(a, mi, dr, conv_mod)
+
+    refs = REPO / "validation" / "references"
+    names = a.scenes or sorted(p.stem for p in refs.glob("*.exr") if not p.stem.endswith(".var"))
+    a.out.mkdir(parents=True, exist_ok=True)
+    summary = []
+    for name in names:
+        scene = REPO / "scenes" / f"{name}.json"
+        ref = read_rgb(mi, refs / f"{name}.exr")
+        var = read_rgb(mi, refs / f"{name}.var.exr")
+        floor = float(np.mean(var / (ref * ref + EPS)))
+        meta = json.loads((refs / f"{name}.json").read_text()) if (refs / f"{name}.json").exists() else {}
+        frame = (meta.get("motion") or {}).get("frame")
+        conv = bench.converter.convert_file(scene)
+        neumann_only = conv.needs_bands() or conv.animated()
+        H, W = conv.height, conv.width
+        rows, jit = [], {}
+        msc = {}
+        if not neumann_only:
+            for s in samplers:
+                sc, t_load = bench.mitsuba_scene(conv, s, ladder[0])
+                _, t_first = bench.mitsuba_render(sc, ladder[0], 0)
+                jit[s] = t_load + t_first
+                msc[s] = sc
+        for spp in ladder:
+            for rep in range(a.repeats):
+                out_args = []
+                if frame is not None:
+                    out_args = ["--frames", str(frame)]
+                dt, e, rays = bench.neumann_point(scene, spp, rep, ref, out_args)
+                rows.append(dict(scene=name, renderer="neumann", sampler="independent", spp=spp,
+                                 repeat=rep, seconds=f"{dt:.4f}", rel_mse=f"{e:.6e}",
+                                 rays_per_s=f"{rays:.4e}" if rays else "", note="whole process"))
+                print(f"{name}: neumann {spp} spp #{rep}: {dt:.2f} s, relMSE {e:.3e}", flush=True)
+                for s in ([] if neumann_only else samplers):
+                    img, t = bench.mitsuba_render(msc[s], spp, SEED_BASE + rep)
+                    note = "one launch"
+                    if W * H * spp < BIG_LAUNCH:
+                        big = math.ceil(BIG_LAUNCH / (W * H))
+                        _, tb = bench.mitsuba_render(msc[s], big, SEED_BASE + 500_000 + rep)
+                        t = tb * spp / big
+                        note = f"scaled from a {big}-spp launch"
+                    e = rel_mse(img, ref)
+                    rows.append(dict(scene=name, renderer="mitsuba", sampler=s, spp=spp, repeat=rep,
+                                     seconds=f"{t:.4f}", rel_mse=f"{e:.6e}", rays_per_s="", note=note))
+                    print(f"{name}: Mitsuba {s} {spp} spp #{rep}: {t:.2f} s, relMSE {e:.3e}", flush=True)
+        with open(a.out / f"{name}.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
+        curves = summarize(rows)
+        chart(a.out / f"{name}.png", name, curves, floor)
+        entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {}}
+        for k, pts in curves.items():
+            tp = [(p[1], p[2]) for p in pts]
+            entry["times"][k] = (interp_time(tp, 1e-2), interp_time(tp, 1e-3))
+        summary.append(entry)
+    write_readme(a.out, summary, ladder, a.repeats)
+    print(f"bench: wrote {a.out}")
+    return 0
+
+
+def fmt(t):
+    return "—" if t is None else f"{t:.2f} s"
+
+
+def write_readme(out: Path, summary: list, ladder, repeats):
+    lines = ["# Speed against accuracy: neumann and Mitsuba 3.9.1", "",
+             f"Written by `tools/bench.py` on {datetime.date.today()}, commit {git_commit()}, "
+             f"on {machine()}. Ladder {ladder} spp, {repeats} renders per point, renderers "
+             "interleaved point by point. neumann is timed as a whole process; Mitsuba "
+             "(`llvm_ad_spectral`) in-process with its JIT excluded (timed below), launches under "
+             "16 M paths timed on a larger launch and scaled. relMSE against the committed "
+             "references (ε = 0.01, mean of R, G, B). Time to reach a relMSE by log–log "
+             "interpolation of the mean curve; ratio = neumann's time ÷ Mitsuba's (below 1: "
+             "neumann ahead). See the script's docstring for every rule.", ""]
+    for e in summary:
+        lines += [f"## {e['scene']}", "", f"![{e['scene']}]({e['scene']}.png)", "",
+                  f"Reference noise floor (relMSE): {e['floor']:.2e}."]
+        if e["neumann_only"]:
+            lines.append(" Dispersive or animated: Mitsuba cannot render it directly, neumann alone.")
+        lines += ["", "| renderer | to relMSE 1e-2 | to 1e-3 | ratio 1e-2 | ratio 1e-3 |", "|---|---|---|---|---|"]
+        n = e["times"].get(("neumann", "independent"), (None, None))
+        for (r, s), (t2, t3) in sorted(e["times"].items()):
+            label = "neumann" if r == "neumann" else f"Mitsuba `{s}`"
+            ratio = lambda nt, mt: "—" if (nt is None or mt is None or r == "neumann") else f"{nt / mt:.2f}"
+            lines.append(f"| {label} | {fmt(t2)} | {fmt(t3)} | {ratio(n[0], t2)} | {ratio(n[1], t3)} |")
+        if e["jit"]:
+            lines += ["", "Mitsuba load + JIT (first render, excluded): " +
+                      ", ".join(f"{s} {t:.2f} s" for s, t in e["jit"].items()) + "."]
+        lines.append("")
+    (out / "README.md").write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
