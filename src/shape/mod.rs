@@ -7,6 +7,10 @@
 //!   CDF, a disk's frame). The lead's scene code attaches materials and emitters by the shape's
 //!   index in the `Vec<Shape>` handed to [`crate::accel::Aggregate::new`]; the aggregate reads
 //!   each shape's [`Shape::primitive`]s and asks the shape for the [`SurfaceInteraction`] of a hit.
+//! * Except an **animated** shape ([`Shape::animated`]): its geometry and primitives stay in object
+//!   space under keys, its [`Shape::bounds`] are swept over all times, and every query that takes
+//!   a time (hits through the ray's, `sample_direction`, `pdf_direction`) answers in world space
+//!   at that time ([`moving`]).
 //! * Normals (docs/conventions.md §5.1): a triangle's geometric normal is `normalize((p1−p0)×(p2−p0))`, so
 //!   counter-clockwise winding is the front; the shading normal is the interpolated vertex normal
 //!   (or the geometric normal when the mesh has none); spheres and disks have shading normal =
@@ -29,6 +33,7 @@
 //! Shape::new(ShapeKind::Mesh(Mesh::rectangle(&to_world)))                // Mitsuba's `rectangle`
 //! Shape::new(ShapeKind::Mesh(Mesh::cube(&to_world)))                     // Mitsuba's `cube`
 //! Shape::new(ShapeKind::Mesh(load_obj(path)?))                           // or load_obj_with(path, &MeshOptions{..})
+//! Shape::animated(kind_in_object_space, AnimatedTransform::new(&keys)?)   // moving (swept bounds)
 //! shape.bounds() -> Aabb;  shape.area() -> f32
 //! shape.sample_area(u) -> PositionSample { p, n, ng, uv, pdf /* area */ }
 //! shape.sample_direction(ref_p, time, u) -> Option<DirectionSample { p, n, ng, uv, wi, dist, pdf /* solid angle */ }>
