@@ -10,7 +10,7 @@
 //! * Except an **animated** shape ([`Shape::animated`]): its geometry and primitives stay in object
 //!   space under keys, its [`Shape::bounds`] are swept over all times, and every query that takes
 //!   a time (hits through the ray's, `sample_direction`, `pdf_direction`) answers in world space
-//!   at that time ([`moving`]).
+//!   at that time (`shape/moving.rs`).
 //! * Normals (docs/conventions.md §5.1): a triangle's geometric normal is `normalize((p1−p0)×(p2−p0))`, so
 //!   counter-clockwise winding is the front; the shading normal is the interpolated vertex normal
 //!   (or the geometric normal when the mesh has none); spheres and disks have shading normal =
@@ -259,7 +259,7 @@ pub struct Shape {
     cache: ShapeCache,
     area: f32,
     bounds: Aabb,
-    /// Keys of an animated shape, whose `kind` is then in object space (see [`moving`]).
+    /// Keys of an animated shape, whose `kind` is then in object space (see `shape/moving.rs`).
     motion: Option<Box<Moving>>,
 }
 
