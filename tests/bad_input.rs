@@ -118,6 +118,26 @@ fn unknown_field() {
 }
 
 #[test]
+fn bad_light_sampler() {
+    let j = GOOD.replace(
+        "\"emitters\"",
+        "\"integrator\": { \"type\": \"path\", \"light_sampler\": \"bhv\" },\n  \"emitters\"",
+    );
+    expect_scene_error(
+        "light-sampler",
+        &j,
+        &[
+            "bad.json",
+            "integrator.light_sampler",
+            "bhv",
+            "bvh",
+            "power",
+            "uniform",
+        ],
+    );
+}
+
+#[test]
 fn unknown_type_lists_valid_ones() {
     let j = GOOD.replace("roughconductor", "roughconductr");
     expect_scene_error(

@@ -73,3 +73,21 @@ pub fn offset_ray_origin(p: Vec3, ng: Vec3, d: Vec3, offset: f32) -> Vec3 {
 pub fn reflect(wi: Vec3, n: Vec3) -> Vec3 {
     2.0 * wi.dot(n) * n - wi
 }
+
+/// The cone of unit `normals` around their mean, widened against rounding; the whole sphere
+/// when they do not fit in one. `(Vec3::Z, −1)` for no normals.
+pub fn normal_cone(normals: impl Iterator<Item = Vec3> + Clone) -> (Vec3, f32) {
+    let w = normals
+        .clone()
+        .fold(Vec3::ZERO, |s, n| s + n)
+        .normalize_or_zero();
+    if w == Vec3::ZERO {
+        return (Vec3::Z, -1.0);
+    }
+    let cos = normals.fold(1.0f32, |c, n| c.min(w.dot(n))) - 1e-4;
+    if cos <= -1.0 {
+        (Vec3::Z, -1.0)
+    } else {
+        (w, cos)
+    }
+}

@@ -62,6 +62,8 @@ struct PathState {
     prev_delta: bool,
     prev_pdf: f32,
     prev_p: Vec3,
+    /// Its shading normal (`Vec3::ZERO` at the camera), for the light sampler's pmf there.
+    prev_n: Vec3,
     /// The emission at the next hit was already counted (a path split at a dispersive vertex
     /// re-traces the ray that reached it).
     skip_emission: bool,
@@ -96,6 +98,7 @@ impl PathIntegrator {
             prev_delta: true,
             prev_pdf: 1.0,
             prev_p: ray.o,
+            prev_n: Vec3::ZERO,
             skip_emission: false,
         };
         self.trace(scene, st, wl, sampler, stats)
@@ -120,16 +123,15 @@ impl PathIntegrator {
                 if !(self.hide_emitters && st.depth == 0) && !skip_emission {
                     for &env in &scene.env_lights {
                         let light = &scene.lights[env];
-                        let w =
-                            self.emission_weight(scene, env, st.prev_delta, st.prev_pdf, || {
-                                light.pdf_li(
-                                    &scene.aggregate,
-                                    st.prev_p,
-                                    st.ray.time,
-                                    Vec3::ZERO,
-                                    Vec3::ZERO,
-                                )
-                            });
+                        let w = self.emission_weight(scene, env, &st, || {
+                            light.pdf_li(
+                                &scene.aggregate,
+                                st.prev_p,
+                                st.ray.time,
+                                Vec3::ZERO,
+                                Vec3::ZERO,
+                            )
+                        });
                         if w > 0.0 {
                             l += st.beta * light.eval_environment(st.ray.d, wl) * w;
                         }
@@ -151,16 +153,15 @@ impl PathIntegrator {
                 if !skip_emission {
                     let le = scene.lights[light].le(its.ns, wo_world, wl);
                     if !le.is_black() {
-                        let w =
-                            self.emission_weight(scene, light, st.prev_delta, st.prev_pdf, || {
-                                scene.lights[light].pdf_li(
-                                    &scene.aggregate,
-                                    st.prev_p,
-                                    st.ray.time,
-                                    its.p,
-                                    its.ng,
-                                )
-                            });
+                        let w = self.emission_weight(scene, light, &st, || {
+                            scene.lights[light].pdf_li(
+                                &scene.aggregate,
+                                st.prev_p,
+                                st.ray.time,
+                                its.p,
+                                its.ng,
+                            )
+                        });
                         l += st.beta * le * w;
                     }
                 }
@@ -195,7 +196,7 @@ impl PathIntegrator {
             if use_nee && bsdf.has_smooth() {
                 let u_light = sampler.next_1d();
                 let u = sampler.next_2d();
-                if let Some((li, pmf)) = scene.light_sampler.sample(u_light)
+                if let Some((li, pmf)) = scene.light_sampler.sample(its.p, its.ns, u_light)
                     && let Some(ls) =
                         scene.lights[li].sample_li(&scene.aggregate, its.p, st.ray.time, wl, u)
                 {
@@ -241,6 +242,7 @@ impl PathIntegrator {
             st.prev_delta = bs.delta;
             st.prev_pdf = bs.pdf;
             st.prev_p = its.p;
+            st.prev_n = its.ns;
             let d = frame.to_world(bs.wo).normalize();
             st.ray = Ray {
                 o: its.spawn_origin(d),
@@ -263,23 +265,29 @@ impl PathIntegrator {
         l
     }
 
-    /// Weight of emission from light `light` found by BSDF sampling from the previous vertex.
+    /// Weight of emission from light `light` found by BSDF sampling from the previous vertex
+    /// (whose position and normal the light sampler's pmf depends on, as NEE's choice there).
     #[inline]
     fn emission_weight(
         &self,
         scene: &Scene,
         light: usize,
-        prev_delta: bool,
-        prev_pdf: f32,
+        st: &PathState,
         pdf_li: impl FnOnce() -> f32,
     ) -> f32 {
-        if prev_delta {
+        if st.prev_delta {
             return 1.0;
         }
         match self.strategy {
             Strategy::Bsdf => 1.0,
             Strategy::Nee => 0.0,
-            Strategy::Mis => mis_power(prev_pdf, scene.light_sampler.pmf(light) * pdf_li()),
+            Strategy::Mis => {
+                let pmf = scene.light_sampler.pmf(st.prev_p, st.prev_n, light);
+                if pmf == 0.0 {
+                    return 1.0;
+                }
+                mis_power(st.prev_pdf, pmf * pdf_li())
+            }
         }
     }
 }

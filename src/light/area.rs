@@ -10,7 +10,7 @@
 //! Sampled as the shape samples itself from a point ([`crate::shape::Shape::sample_direction`]);
 //! the front is the side of the sample normal `n` (flip-aware), as Mitsuba's `area`.
 
-use super::{Emitter, LightSample};
+use super::{Emitter, LightBounds, LightSample};
 use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
@@ -69,5 +69,21 @@ impl Emitter for AreaLight {
 
     fn power(&self, aggregate: &Aggregate, _scene_radius: f32) -> f32 {
         PI * aggregate.shape(self.shape).area() * self.radiance.mean()
+    }
+
+    /// The shape's box (swept over all times if it moves) and its cone of normals (the whole
+    /// sphere for a sphere or a moving shape); light leaves each point in the hemisphere
+    /// around its normal (θe = π/2), on the front side only.
+    fn bounds(&self, aggregate: &Aggregate) -> Option<LightBounds> {
+        let shape = aggregate.shape(self.shape);
+        let (w, cos_theta_o) = shape.normal_bounds();
+        Some(LightBounds {
+            bounds: shape.bounds(),
+            w,
+            phi: self.power(aggregate, 0.0),
+            cos_theta_o,
+            cos_theta_e: 0.0,
+            two_sided: false,
+        })
     }
 }

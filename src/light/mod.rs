@@ -17,7 +17,8 @@
 //! for itself: how to sample it from a point ([`Emitter::sample_li`]) and with what density
 //! ([`Emitter::pdf_li`]), what it emits towards a viewer who found it by chance (on its surface,
 //! [`Emitter::le`]; at infinity, [`Emitter::eval_environment`]), and roughly how much power it
-//! has ([`Emitter::power`], for choosing lights). Every query takes the path's `time`; static
+//! has ([`Emitter::power`], for choosing lights) and where it is ([`Emitter::bounds`], for the
+//! light BVH). Every query takes the path's `time`; static
 //! emitters ignore it.
 
 mod area;
@@ -30,7 +31,7 @@ pub use area::AreaLight;
 pub use constant::ConstantLight;
 pub use directional::DirectionalLight;
 pub use point::PointLight;
-pub use sampler::LightSampler;
+pub use sampler::{LightBounds, LightSampler, LightSamplerKind};
 
 use crate::accel::Aggregate;
 use crate::geometry::{Vec2, Vec3};
@@ -75,6 +76,12 @@ pub trait Emitter {
     /// Approximate emitted power (for choosing lights in proportion to it), in the units of a
     /// spectrum mean. `scene_radius` is the radius of the scene's bounding sphere.
     fn power(&self, aggregate: &Aggregate, scene_radius: f32) -> f32;
+
+    /// Where the emitter is and which way it emits, for the light BVH; `None` for a light at
+    /// infinity (constant, directional), which the light sampler treats apart.
+    fn bounds(&self, _aggregate: &Aggregate) -> Option<LightBounds> {
+        None
+    }
 }
 
 /// A sampled emitter point as seen from a reference point.
@@ -138,6 +145,9 @@ macro_rules! lights {
             }
             fn power(&self, aggregate: &Aggregate, scene_radius: f32) -> f32 {
                 match self { $(Light::$variant(l) => l.power(aggregate, scene_radius)),* }
+            }
+            fn bounds(&self, aggregate: &Aggregate) -> Option<LightBounds> {
+                match self { $(Light::$variant(l) => l.bounds(aggregate)),* }
             }
         }
     };

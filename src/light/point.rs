@@ -12,10 +12,10 @@
 //! A delta light: invisible to camera and BSDF rays, no MIS. A static `to_world` is applied to
 //! `position` when the scene is built; keys move it at each path's time.
 
-use super::{Emitter, LightSample};
+use super::{Emitter, LightBounds, LightSample};
 use crate::accel::Aggregate;
 use crate::anim::AnimatedTransform;
-use crate::geometry::{Vec2, Vec3};
+use crate::geometry::{Aabb, Vec2, Vec3};
 use crate::spectrum::{SampledWavelengths, Spectrum};
 use std::f32::consts::PI;
 
@@ -75,5 +75,15 @@ impl Emitter for PointLight {
 
     fn power(&self, _aggregate: &Aggregate, _scene_radius: f32) -> f32 {
         4.0 * PI * self.intensity.mean()
+    }
+
+    /// Its position (a moving light: the box swept over its keys), emitting every way.
+    fn bounds(&self, aggregate: &Aggregate) -> Option<LightBounds> {
+        let at = Aabb::from_point(self.position);
+        let bounds = match &self.motion {
+            None => at,
+            Some(m) => m.motion_bounds(&at),
+        };
+        Some(LightBounds::isotropic(bounds, self.power(aggregate, 0.0)))
     }
 }

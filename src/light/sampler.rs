@@ -1,19 +1,263 @@
-//! Choosing one light for next-event estimation, in proportion to its power.
+//! Choosing one light for next-event estimation.
+//!
+//! Three rules (`integrator.light_sampler`, scenes/README.md):
+//! * `bvh`: pbrt-v4's `BVHLightSampler` (Conty Estevez & Kulla 2018, "Importance
+//!   sampling of many lights with adaptive tree splitting"). Infinite lights (constant,
+//!   directional) share a fixed probability `n_inf / (n_inf + 1)` (the 1 standing for all the
+//!   bounded lights together); bounded lights (area lights, point lights) are leaves of a BVH of
+//!   [`LightBounds`], descended at the shading point `p` with normal `n` by choosing each child
+//!   in proportion to its [`LightBounds::importance`]. The probability of a light is the product
+//!   of the choices on its path from the root, which [`LightSampler::pmf`] recomputes the same
+//!   way (so `sample` and `pmf` agree exactly, as MIS needs).
+//! * `power` (default): in proportion to each light's power estimate, wherever the shading
+//!   point is. (`bvh` lowers the noise of `torus_knot` enough for the Mitsuba block test to
+//!   reject it, as `uniform`, Mitsuba's own rule, does too: a disagreement that the power
+//!   pick's noise hides, not the sampler's, which is why `bvh` is not yet the default.)
+//! * `uniform`: every light alike (Mitsuba's rule).
+//!
+//! A scene with one light never traverses anything: the light has probability 1.
+
+use crate::geometry::{Aabb, Vec3};
+use std::f32::consts::PI;
+
+/// Which rule picks the light (see the module documentation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightSamplerKind {
+    Bvh,
+    #[default]
+    Power,
+    Uniform,
+}
+
+/// What a bounded light looks like from afar: where it is, how much it emits and towards which
+/// directions (pbrt-v4's `LightBounds`). Emission leaves the points of `bounds` along directions
+/// within `θe` of some direction within `θo` of `w`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightBounds {
+    pub bounds: Aabb,
+    /// Axis of the cone of emitting normals (unit).
+    pub w: Vec3,
+    /// Power estimate (the light's [`super::Emitter::power`]).
+    pub phi: f32,
+    /// Cosine of the half-angle of the cone of normals (−1: any direction).
+    pub cos_theta_o: f32,
+    /// Cosine of the angle around a normal that light leaves in (0: a hemisphere).
+    pub cos_theta_e: f32,
+    pub two_sided: bool,
+}
+
+/// Extra half-angle (radians) given to each cone union, against rounding.
+const CONE_SLACK: f32 = 1e-4;
+
+#[inline]
+fn safe_sqrt(x: f32) -> f32 {
+    x.max(0.0).sqrt()
+}
+
+/// cos(max(0, a − b)) from the sines and cosines of angles a, b in [0, π].
+#[inline]
+fn cos_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        1.0
+    } else {
+        cos_a * cos_b + sin_a * sin_b
+    }
+}
+
+/// sin(max(0, a − b)).
+#[inline]
+fn sin_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        0.0
+    } else {
+        sin_a * cos_b - cos_a * sin_b
+    }
+}
+
+impl LightBounds {
+    /// A point light's bounds (or a moving one's swept box): isotropic emission.
+    pub fn isotropic(bounds: Aabb, phi: f32) -> Self {
+        Self {
+            bounds,
+            w: Vec3::Z,
+            phi,
+            cos_theta_o: -1.0,
+            cos_theta_e: 0.0,
+            two_sided: false,
+        }
+    }
+
+    /// The bounds of both (pbrt-v4's `Union`): boxes and cones joined, powers added.
+    pub fn union(&self, o: &LightBounds) -> LightBounds {
+        if self.phi == 0.0 {
+            return *o;
+        }
+        if o.phi == 0.0 {
+            return *self;
+        }
+        let (w, cos_theta_o) = cone_union((self.w, self.cos_theta_o), (o.w, o.cos_theta_o));
+        LightBounds {
+            bounds: self.bounds.union(o.bounds),
+            w,
+            phi: self.phi + o.phi,
+            cos_theta_o,
+            cos_theta_e: self.cos_theta_e.min(o.cos_theta_e),
+            two_sided: self.two_sided || o.two_sided,
+        }
+    }
+
+    /// An upper-bound-like estimate of the light's contribution at `p` on a surface with normal
+    /// `n` (`Vec3::ZERO`: no surface), pbrt-v4's `LightBounds::Importance`: φ · cos θ' / d² with
+    /// θ' the smallest angle between an emitting direction and the directions from the box to
+    /// `p`, times the largest |cos| at `n` of the directions to the box. Zero only where the
+    /// bounds prove that nothing inside them can light `p`. Finite.
+    pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
+        let pc = self.bounds.center();
+        let d = p - pc;
+        let d2 = d
+            .length_squared()
+            .max(0.5 * self.bounds.extent().length())
+            .max(f32::MIN_POSITIVE);
+        let wi = d.normalize_or_zero();
+        let mut cos_w = if wi == Vec3::ZERO {
+            1.0
+        } else {
+            self.w.dot(wi)
+        };
+        if self.two_sided {
+            cos_w = cos_w.abs();
+        }
+        let cos_w = cos_w.clamp(-1.0, 1.0);
+        let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
+
+        // The cone of directions from p to the box's bounding sphere.
+        let (c, r) = self.bounds.bounding_sphere();
+        let dist2 = (p - c).length_squared();
+        let cos_b = if dist2 < r * r {
+            -1.0
+        } else {
+            safe_sqrt(1.0 - r * r / dist2)
+        };
+        let sin_b = safe_sqrt(1.0 - cos_b * cos_b);
+
+        let sin_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
+        let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+        let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+        let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
+        if cos_p <= self.cos_theta_e {
+            return 0.0;
+        }
+        let mut importance = self.phi * cos_p / d2;
+        if n != Vec3::ZERO && wi != Vec3::ZERO {
+            let cos_i = wi.dot(n).abs().min(1.0);
+            let sin_i = safe_sqrt(1.0 - cos_i * cos_i);
+            importance *= cos_sub_clamped(sin_i, cos_i, sin_b, cos_b);
+        }
+        if importance.is_nan() {
+            return 0.0;
+        }
+        importance.clamp(0.0, f32::MAX)
+    }
+}
+
+/// The smallest cone (axis, cos half-angle) pbrt-v4's `DirectionCone::Union` gives holding two.
+fn cone_union(a: (Vec3, f32), b: (Vec3, f32)) -> (Vec3, f32) {
+    const SPHERE: (Vec3, f32) = (Vec3::Z, -1.0);
+    let theta_a = a.1.clamp(-1.0, 1.0).acos();
+    let theta_b = b.1.clamp(-1.0, 1.0).acos();
+    let theta_d = a.0.dot(b.0).clamp(-1.0, 1.0).acos();
+    if (theta_d + theta_b).min(PI) <= theta_a {
+        return a;
+    }
+    if (theta_d + theta_a).min(PI) <= theta_b {
+        return b;
+    }
+    let theta_o = 0.5 * (theta_a + theta_d + theta_b) + CONE_SLACK;
+    if theta_o >= PI {
+        return SPHERE;
+    }
+    let axis = a.0.cross(b.0);
+    if axis.length_squared() == 0.0 {
+        return SPHERE;
+    }
+    // Rotate a's axis towards b's by θo − θa (Rodrigues; `axis` ⟂ a.0).
+    let k = axis.normalize();
+    let t = theta_o - CONE_SLACK - theta_a;
+    let w = (a.0 * t.cos() + k.cross(a.0) * t.sin()).normalize();
+    (w, theta_o.cos())
+}
+
+/// A light chooser: see the module documentation.
+#[derive(Clone, Debug, Default)]
+pub struct LightSampler {
+    inner: Inner,
+}
+
+#[derive(Clone, Debug, Default)]
+enum Inner {
+    #[default]
+    Empty,
+    /// One light: probability 1, nothing computed.
+    Single,
+    /// A fixed distribution (`power`, `uniform`).
+    Table(Table),
+    Bvh(Box<Bvh>),
+}
+
+impl LightSampler {
+    /// A sampler of `kind` over lights with power estimates `powers` and, for bounded lights,
+    /// `bounds` (`None`: infinite).
+    pub fn new(kind: LightSamplerKind, powers: &[f32], bounds: &[Option<LightBounds>]) -> Self {
+        assert_eq!(powers.len(), bounds.len());
+        let inner = match (powers.len(), kind) {
+            (0, _) => Inner::Empty,
+            (1, _) => Inner::Single,
+            (_, LightSamplerKind::Power) => Inner::Table(Table::new(powers)),
+            (n, LightSamplerKind::Uniform) => Inner::Table(Table::new(&vec![1.0; n])),
+            (_, LightSamplerKind::Bvh) => Inner::Bvh(Box::new(Bvh::new(bounds))),
+        };
+        Self { inner }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        matches!(self.inner, Inner::Empty)
+    }
+
+    /// Pick a light for the shading point `p` with normal `n` (`Vec3::ZERO` if none):
+    /// (index, probability). Lights with zero probability there are never returned.
+    #[inline]
+    pub fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
+        match &self.inner {
+            Inner::Empty => None,
+            Inner::Single => Some((0, 1.0)),
+            Inner::Table(t) => t.sample(u),
+            Inner::Bvh(b) => b.sample(p, n, u),
+        }
+    }
+
+    /// The probability that [`LightSampler::sample`] at `p`, `n` returns `light`.
+    #[inline]
+    pub fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        match &self.inner {
+            Inner::Empty => 0.0,
+            Inner::Single => 1.0,
+            Inner::Table(t) => t.pmf[light],
+            Inner::Bvh(b) => b.pmf(p, n, light),
+        }
+    }
+}
 
 /// A discrete distribution over the scene's lights.
 #[derive(Clone, Debug, Default)]
-pub struct LightSampler {
+struct Table {
     pmf: Vec<f32>,
     cdf: Vec<f32>,
 }
 
-impl LightSampler {
+impl Table {
     /// Probabilities proportional to `weights`; uniform when they are all zero or not finite.
-    pub fn new(weights: &[f32]) -> Self {
+    fn new(weights: &[f32]) -> Self {
         let n = weights.len();
-        if n == 0 {
-            return Self::default();
-        }
         let ok = weights.iter().all(|w| w.is_finite() && *w >= 0.0);
         let total: f64 = if ok {
             weights.iter().map(|&w| w as f64).sum()
@@ -35,16 +279,8 @@ impl LightSampler {
         Self { pmf, cdf }
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.pmf.is_empty()
-    }
-
-    /// Pick a light: (index, probability). Lights with zero probability are never returned.
     #[inline]
-    pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
-        if self.pmf.is_empty() {
-            return None;
-        }
+    fn sample(&self, u: f32) -> Option<(usize, f32)> {
         let mut i = self
             .cdf
             .partition_point(|&c| c <= u)
@@ -54,46 +290,430 @@ impl LightSampler {
         }
         (self.pmf[i] > 0.0).then_some((i, self.pmf[i]))
     }
+}
 
-    #[inline]
-    pub fn pmf(&self, i: usize) -> f32 {
-        self.pmf[i]
+/// The largest f32 below 1.
+const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+
+/// Depth from which the build splits by count (so a bit trail fits in 64 bits).
+const MAX_SAH_DEPTH: u32 = 48;
+
+#[derive(Clone, Debug)]
+struct Node {
+    lb: LightBounds,
+    /// Leaf: the light; interior: the second child (the first is the next node).
+    index: u32,
+    leaf: bool,
+}
+
+/// pbrt-v4's `BVHLightSampler`: infinite lights apart, bounded ones in a tree.
+#[derive(Clone, Debug)]
+struct Bvh {
+    infinite: Vec<u32>,
+    nodes: Vec<Node>,
+    /// Per light: its path from the root (bit k: which child at depth k), or `NONE` for
+    /// infinite lights and lights of zero power.
+    trail: Vec<u64>,
+    /// Probability of choosing an infinite light (rather than the tree).
+    p_infinite: f32,
+}
+
+const NONE: u64 = u64::MAX;
+
+impl Bvh {
+    fn new(bounds: &[Option<LightBounds>]) -> Self {
+        let mut infinite = Vec::new();
+        let mut bounded = Vec::new();
+        for (i, b) in bounds.iter().enumerate() {
+            match b {
+                None => infinite.push(i as u32),
+                Some(lb) if lb.phi > 0.0 && lb.phi.is_finite() => bounded.push((i as u32, *lb)),
+                Some(_) => {}
+            }
+        }
+        let mut bvh = Bvh {
+            infinite,
+            nodes: Vec::new(),
+            trail: vec![NONE; bounds.len()],
+            p_infinite: 0.0,
+        };
+        if !bounded.is_empty() {
+            bvh.build(&mut bounded, 0, 0);
+        }
+        let n_inf = bvh.infinite.len() as f32;
+        let n_tree = if bvh.nodes.is_empty() { 0.0 } else { 1.0 };
+        bvh.p_infinite = if n_inf > 0.0 {
+            n_inf / (n_inf + n_tree)
+        } else {
+            0.0
+        };
+        bvh
     }
+
+    /// Append the subtree over `lights` (depth `depth`, path `trail`); returns its bounds.
+    fn build(&mut self, lights: &mut [(u32, LightBounds)], depth: u32, trail: u64) -> LightBounds {
+        if lights.len() == 1 {
+            let (light, lb) = lights[0];
+            self.trail[light as usize] = trail;
+            self.nodes.push(Node {
+                lb,
+                index: light,
+                leaf: true,
+            });
+            return lb;
+        }
+        let mid = if depth < MAX_SAH_DEPTH {
+            sah_split(lights)
+        } else {
+            None
+        }
+        .unwrap_or(lights.len() / 2);
+        let me = self.nodes.len();
+        self.nodes.push(Node {
+            lb: lights[0].1,
+            index: 0,
+            leaf: false,
+        });
+        let (a, b) = lights.split_at_mut(mid);
+        let la = self.build(a, depth + 1, trail);
+        self.nodes[me].index = self.nodes.len() as u32;
+        let lb = self.build(b, depth + 1, trail | (1u64 << depth));
+        let u = la.union(&lb);
+        self.nodes[me].lb = u;
+        u
+    }
+
+    /// Probability of the first child of interior node `i` at `p`, `n`; `None` if neither
+    /// child can contribute.
+    #[inline]
+    fn p_first(&self, i: usize, p: Vec3, n: Vec3) -> Option<f32> {
+        let c0 = self.nodes[i + 1].lb.importance(p, n) as f64;
+        let c1 = self.nodes[self.nodes[i].index as usize].lb.importance(p, n) as f64;
+        let total = c0 + c1;
+        (total > 0.0).then(|| (c0 / total) as f32)
+    }
+
+    fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
+        let n_inf = self.infinite.len();
+        if u < self.p_infinite {
+            let k = ((u / self.p_infinite * n_inf as f32) as usize).min(n_inf - 1);
+            return Some((self.infinite[k] as usize, self.p_infinite / n_inf as f32));
+        }
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut u = ((u - self.p_infinite) / (1.0 - self.p_infinite)).min(ONE_MINUS_EPSILON);
+        let mut pmf = 1.0 - self.p_infinite;
+        let mut i = 0;
+        loop {
+            let node = &self.nodes[i];
+            if node.leaf {
+                return Some((node.index as usize, pmf));
+            }
+            let p0 = self.p_first(i, p, n)?;
+            if u < p0 {
+                pmf *= p0;
+                u = (u / p0).min(ONE_MINUS_EPSILON);
+                i += 1;
+            } else {
+                let p1 = 1.0 - p0;
+                pmf *= p1;
+                u = ((u - p0) / p1).min(ONE_MINUS_EPSILON);
+                i = node.index as usize;
+            }
+        }
+    }
+
+    fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        let mut trail = self.trail[light];
+        if trail == NONE {
+            return if self.infinite.contains(&(light as u32)) {
+                self.p_infinite / self.infinite.len() as f32
+            } else {
+                0.0
+            };
+        }
+        let mut pmf = 1.0 - self.p_infinite;
+        let mut i = 0;
+        loop {
+            let node = &self.nodes[i];
+            if node.leaf {
+                debug_assert_eq!(node.index as usize, light);
+                return pmf;
+            }
+            let Some(p0) = self.p_first(i, p, n) else {
+                return 0.0;
+            };
+            if trail & 1 == 0 {
+                pmf *= p0;
+                i += 1;
+            } else {
+                pmf *= 1.0 - p0;
+                i = node.index as usize;
+            }
+            trail >>= 1;
+        }
+    }
+}
+
+/// pbrt-v4's cost of a node's bounds for the split search: φ · M_Ω · (box area) · Kr.
+fn split_cost(b: &LightBounds, dim: usize, extent: Vec3) -> f32 {
+    let theta_o = b.cos_theta_o.clamp(-1.0, 1.0).acos();
+    let theta_e = b.cos_theta_e.clamp(-1.0, 1.0).acos();
+    let theta_w = (theta_o + theta_e).min(PI);
+    let sin_o = safe_sqrt(1.0 - b.cos_theta_o * b.cos_theta_o);
+    let m_omega = 2.0 * PI * (1.0 - b.cos_theta_o)
+        + PI / 2.0
+            * (2.0 * theta_w * sin_o - (theta_o - 2.0 * theta_w).cos() - 2.0 * theta_o * sin_o
+                + b.cos_theta_o);
+    let kr = extent.max_element() / extent[dim].max(f32::MIN_POSITIVE);
+    b.phi * m_omega * kr * b.bounds.surface_area()
+}
+
+/// Reorder `lights` for the cheapest of 12 bucket splits per axis of their centroids and return
+/// the split index; `None` when the centroids coincide.
+fn sah_split(lights: &mut [(u32, LightBounds)]) -> Option<usize> {
+    const BUCKETS: usize = 12;
+    let bounds = lights
+        .iter()
+        .fold(Aabb::EMPTY, |b, (_, lb)| b.union(lb.bounds));
+    let centroids = lights
+        .iter()
+        .fold(Aabb::EMPTY, |b, (_, lb)| b.grow(lb.bounds.center()));
+    let extent = bounds.extent();
+    let cext = centroids.extent();
+    let bucket = |c: f32, dim: usize| -> usize {
+        let t = (c - centroids.min[dim]) / cext[dim];
+        ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
+    };
+    let mut best: Option<(f32, usize, usize)> = None;
+    for dim in 0..3 {
+        if cext[dim] <= 0.0 {
+            continue;
+        }
+        let mut buckets: [Option<LightBounds>; BUCKETS] = [None; BUCKETS];
+        for (_, lb) in lights.iter() {
+            let k = bucket(lb.bounds.center()[dim], dim);
+            buckets[k] = Some(buckets[k].map_or(*lb, |b| b.union(lb)));
+        }
+        let join = |s: &[Option<LightBounds>]| {
+            s.iter()
+                .flatten()
+                .fold(None, |acc: Option<LightBounds>, b| {
+                    Some(acc.map_or(*b, |a| a.union(b)))
+                })
+        };
+        for split in 1..BUCKETS {
+            let (Some(a), Some(b)) = (join(&buckets[..split]), join(&buckets[split..])) else {
+                continue;
+            };
+            let cost = split_cost(&a, dim, extent) + split_cost(&b, dim, extent);
+            if cost.is_finite() && best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, dim, split));
+            }
+        }
+    }
+    let (_, dim, split) = best?;
+    lights.sort_by_key(|(_, lb)| bucket(lb.bounds.center()[dim], dim) >= split);
+    let mid = lights
+        .iter()
+        .position(|(_, lb)| bucket(lb.bounds.center()[dim], dim) >= split)?;
+    (mid > 0 && mid < lights.len()).then_some(mid)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::Rng;
     use crate::sampling::chi2;
+
+    fn table(w: &[f32]) -> LightSampler {
+        LightSampler::new(LightSamplerKind::Power, w, &vec![None; w.len()])
+    }
 
     #[test]
     fn proportional_and_fallback() {
-        let s = LightSampler::new(&[1.0, 3.0]);
-        assert_eq!(s.sample(0.1), Some((0, 0.25)));
-        assert_eq!(s.sample(0.3), Some((1, 0.75)));
-        assert_eq!(s.sample(0.999_999), Some((1, 0.75)));
-        let u = LightSampler::new(&[0.0, 0.0, 0.0]);
-        assert!((u.pmf(2) - 1.0 / 3.0).abs() < 1e-7);
-        let z = LightSampler::new(&[0.0, 2.0]);
-        assert_eq!(z.sample(0.0), Some((1, 1.0)));
+        let s = table(&[1.0, 3.0]);
+        let o = Vec3::ZERO;
+        assert_eq!(s.sample(o, o, 0.1), Some((0, 0.25)));
+        assert_eq!(s.sample(o, o, 0.3), Some((1, 0.75)));
+        assert_eq!(s.sample(o, o, 0.999_999), Some((1, 0.75)));
+        let u = table(&[0.0, 0.0, 0.0]);
+        assert!((u.pmf(o, o, 2) - 1.0 / 3.0).abs() < 1e-7);
+        let z = table(&[0.0, 2.0]);
+        assert_eq!(z.sample(o, o, 0.0), Some((1, 1.0)));
+        let un = LightSampler::new(LightSamplerKind::Uniform, &[1.0, 9.0], &[None, None]);
+        assert_eq!(un.pmf(o, o, 1), 0.5);
     }
 
     /// The light chosen follows the pmf (the χ² driver over the lights); the light of power 0 is
     /// never chosen (drawing it would be an impossible sample).
     #[test]
     fn chi2_sample() {
-        let s = LightSampler::new(&[1.0, 3.0, 0.0, 0.5, 7.0, 0.01]);
+        let s = table(&[1.0, 3.0, 0.0, 0.5, 7.0, 0.01]);
+        let o = Vec3::ZERO;
         chi2::assert_chi2(
             "light sampler",
             &chi2::Discrete { n: 6 },
             &chi2::Chi2Config::default(),
             |rng| {
-                s.sample(rng.next_1d()).map(|(i, p)| {
-                    assert_eq!(p, s.pmf(i));
+                s.sample(o, o, rng.next_1d()).map(|(i, p)| {
+                    assert_eq!(p, s.pmf(o, o, i));
                     i
                 })
             },
-            |i| s.pmf(i),
+            |i| s.pmf(o, o, i),
         );
+    }
+
+    fn quad(center: Vec3, half: f32, n: Vec3, phi: f32) -> LightBounds {
+        let e = Vec3::splat(half) * (Vec3::ONE - n.abs());
+        LightBounds {
+            bounds: Aabb::new(center - e, center + e),
+            w: n,
+            phi,
+            cos_theta_o: 1.0,
+            cos_theta_e: 0.0,
+            two_sided: false,
+        }
+    }
+
+    /// A mixed scene: an environment, a directional light, quads facing every way, points.
+    fn mixed() -> (Vec<f32>, Vec<Option<LightBounds>>) {
+        let mut rng = Rng::from_u64(7);
+        let mut bounds = vec![None, None];
+        for k in 0..14 {
+            let c = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 8.0 - 4.0;
+            let phi = 0.1 + 5.0 * rng.next_1d();
+            bounds.push(Some(if k % 3 == 0 {
+                LightBounds::isotropic(Aabb::from_point(c), phi)
+            } else {
+                let axes = [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z];
+                quad(c, 0.3, axes[k % 6], phi)
+            }));
+        }
+        // A light of zero power and a moving one (swept box, any direction).
+        bounds.push(Some(LightBounds::isotropic(
+            Aabb::from_point(Vec3::ONE),
+            0.0,
+        )));
+        bounds.push(Some(LightBounds::isotropic(
+            Aabb::new(Vec3::splat(-1.0), Vec3::new(3.0, -0.5, 0.0)),
+            2.0,
+        )));
+        let powers = bounds.iter().map(|b| b.map_or(10.0, |b| b.phi)).collect();
+        (powers, bounds)
+    }
+
+    fn random_point(rng: &mut Rng) -> (Vec3, Vec3) {
+        let p = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 10.0 - 5.0;
+        let n = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
+        (p, n)
+    }
+
+    /// At random shading points the light probabilities sum to 1 (or to 0 where no bounded
+    /// light can reach and there is no infinite one), and every light sampled is returned
+    /// with exactly the pmf `pmf` gives it.
+    #[test]
+    fn bvh_pmf_sums_to_one_and_matches_sample() {
+        let (powers, bounds) = mixed();
+        let s = LightSampler::new(LightSamplerKind::Bvh, &powers, &bounds);
+        let mut rng = Rng::from_u64(3);
+        let n_lights = bounds.len();
+        for _ in 0..500 {
+            let (p, n) = random_point(&mut rng);
+            let total: f64 = (0..n_lights).map(|i| s.pmf(p, n, i) as f64).sum();
+            assert!((total - 1.0).abs() < 1e-5, "Σ pmf = {total} at {p}");
+            assert_eq!(s.pmf(p, n, n_lights - 2), 0.0, "zero power");
+            assert_eq!(s.pmf(p, n, 0), 1.0 / 3.0, "infinite share: 2/3 for two");
+            for _ in 0..20 {
+                let (i, pmf) = s.sample(p, n, rng.next_1d()).expect("an infinite light");
+                assert!(pmf > 0.0);
+                assert_eq!(pmf, s.pmf(p, n, i), "light {i} at {p}");
+            }
+        }
+    }
+
+    /// The lights picked at a shading point follow the pmf there (χ² over the lights).
+    #[test]
+    fn bvh_chi2_sample() {
+        let (powers, bounds) = mixed();
+        let s = LightSampler::new(LightSamplerKind::Bvh, &powers, &bounds);
+        let (p, n) = (Vec3::new(0.5, -0.2, 0.1), Vec3::new(0.0, 0.6, 0.8));
+        chi2::assert_chi2(
+            "light BVH sampler",
+            &chi2::Discrete { n: bounds.len() },
+            &chi2::Chi2Config::default(),
+            |rng| s.sample(p, n, rng.next_1d()).map(|(i, _)| i),
+            |i| s.pmf(p, n, i),
+        );
+    }
+
+    /// Of two equal point lights, the nearer one is chosen more often, by about the ratio of
+    /// squared distances; a quad facing away is never chosen.
+    #[test]
+    fn bvh_importance_prefers_near_and_facing() {
+        let near = LightBounds::isotropic(Aabb::from_point(Vec3::new(1.0, 0.0, 0.0)), 1.0);
+        let far = LightBounds::isotropic(Aabb::from_point(Vec3::new(-4.0, 0.0, 0.0)), 1.0);
+        let away = quad(Vec3::new(0.0, 2.0, 0.0), 0.5, Vec3::Y, 100.0);
+        let s = LightSampler::new(
+            LightSamplerKind::Bvh,
+            &[1.0, 1.0, 100.0],
+            &[Some(near), Some(far), Some(away)],
+        );
+        let (p, n) = (Vec3::ZERO, Vec3::ZERO);
+        let (pn, pf) = (s.pmf(p, n, 0), s.pmf(p, n, 1));
+        assert!((pn / pf - 16.0).abs() < 1e-3, "near/far = {}", pn / pf);
+        assert_eq!(s.pmf(p, n, 2), 0.0);
+        // A surface facing along x sees both points head-on; facing along y, both lie in its
+        // tangent plane and light nothing.
+        assert!((s.pmf(p, Vec3::X, 0) / s.pmf(p, Vec3::X, 1) - 16.0).abs() < 1e-3);
+        assert_eq!(s.pmf(p, Vec3::Y, 0) + s.pmf(p, Vec3::Y, 1), 0.0);
+    }
+
+    /// One light: probability 1 without looking at the shading point (NaN would poison any
+    /// traversal), for every rule.
+    #[test]
+    fn one_light_costs_nothing() {
+        let nan = Vec3::splat(f32::NAN);
+        let lb = Some(LightBounds::isotropic(Aabb::from_point(Vec3::ZERO), 1.0));
+        for kind in [
+            LightSamplerKind::Bvh,
+            LightSamplerKind::Power,
+            LightSamplerKind::Uniform,
+        ] {
+            let s = LightSampler::new(kind, &[1.0], &[lb]);
+            assert!(matches!(s.inner, Inner::Single));
+            assert_eq!(s.sample(nan, nan, 0.7), Some((0, 1.0)));
+            assert_eq!(s.pmf(nan, nan, 0), 1.0);
+        }
+        let e = LightSampler::new(LightSamplerKind::Bvh, &[], &[]);
+        assert!(e.is_empty() && e.sample(Vec3::ZERO, Vec3::ZERO, 0.5).is_none());
+    }
+
+    /// The union of two cones holds both, and the cone of a set of normals holds each.
+    #[test]
+    fn cones_hold_their_parts() {
+        let mut rng = Rng::from_u64(11);
+        for _ in 0..2000 {
+            let a = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
+            let b = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
+            let (ca, cb) = (rng.next_1d() * 2.0 - 1.0, rng.next_1d() * 2.0 - 1.0);
+            let (w, c) = cone_union((a, ca), (b, cb));
+            for (axis, cos) in [(a, ca), (b, cb)] {
+                // The far edge of each part lies inside the union (angles in f64: acos near 1
+                // is ill-conditioned).
+                let angle = |x: f32| (x as f64).clamp(-1.0, 1.0).acos();
+                let (w, axis) = (w.as_dvec3().normalize(), axis.as_dvec3().normalize());
+                let theta = w.dot(axis).clamp(-1.0, 1.0).acos() + angle(cos);
+                assert!(
+                    theta.min(std::f64::consts::PI) <= angle(c) + 1e-4,
+                    "{a} {ca} {b} {cb} -> {w} {c}"
+                );
+            }
+        }
+        let ns = [Vec3::Z, Vec3::new(0.0, 0.6, 0.8), Vec3::new(0.6, 0.0, 0.8)];
+        let (w, c) = crate::geometry::normal_cone(ns.iter().copied());
+        assert!(ns.iter().all(|n| w.dot(*n) >= c));
     }
 }

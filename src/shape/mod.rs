@@ -364,6 +364,38 @@ impl Shape {
         self.bounds
     }
 
+    /// A cone (unit axis, cosine of its half-angle) holding every normal the surface emits
+    /// along, shading normals included: a disk's normal, a mesh's face and vertex normals;
+    /// the whole sphere (cosine −1) for a sphere and for any moving shape.
+    pub fn normal_bounds(&self) -> (Vec3, f32) {
+        const SPHERE: (Vec3, f32) = (Vec3::Z, -1.0);
+        if self.motion.is_some() {
+            return SPHERE;
+        }
+        match (&self.kind, &self.cache) {
+            (ShapeKind::Disk(d), ShapeCache::Disk(f)) => {
+                (if d.flip_normals { -f.n } else { f.n }, 1.0)
+            }
+            (ShapeKind::Mesh(m), _) => {
+                let sign = if m.flip_normals { -1.0 } else { 1.0 };
+                let faces = (0..m.indices.len()).filter_map(move |i| {
+                    let [p0, p1, p2] = m.triangle(i);
+                    let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+                    (n != Vec3::ZERO).then_some(sign * n)
+                });
+                let vertices = m
+                    .normals
+                    .iter()
+                    .flatten()
+                    .map(|n| n.normalize_or_zero())
+                    .filter(|n| *n != Vec3::ZERO)
+                    .map(move |n| sign * n);
+                crate::geometry::normal_cone(faces.chain(vertices))
+            }
+            _ => SPHERE,
+        }
+    }
+
     /// Total surface area (of an animated shape: see [`Shape::animated`]).
     #[inline]
     pub fn area(&self) -> f32 {

@@ -24,7 +24,8 @@ use crate::anim::Motion;
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::geometry::Vec3;
 use crate::light::{
-    AreaLight, ConstantLight, DirectionalLight, Emitter, Light, LightSampler, PointLight,
+    AreaLight, ConstantLight, DirectionalLight, Emitter, Light, LightSampler, LightSamplerKind,
+    PointLight,
 };
 use crate::spectrum::Spectrum;
 use std::collections::HashMap;
@@ -254,7 +255,15 @@ impl Builder<'_> {
             .iter()
             .map(|l| l.power(&aggregate, radius.max(1e-3)))
             .collect();
-        let light_sampler = LightSampler::new(&powers);
+        let bounds: Vec<_> = lights.iter().map(|l| l.bounds(&aggregate)).collect();
+        let kind = match &desc.integrator {
+            IntegratorDesc::Path(p) => match p.light_sampler {
+                LightSamplerDesc::Bvh => LightSamplerKind::Bvh,
+                LightSamplerDesc::Power => LightSamplerKind::Power,
+                LightSamplerDesc::Uniform => LightSamplerKind::Uniform,
+            },
+        };
+        let light_sampler = LightSampler::new(kind, &powers, &bounds);
 
         Ok(Scene {
             aggregate,

@@ -26,6 +26,17 @@ pub enum StrategyDesc {
     Nee,
 }
 
+/// How next-event estimation picks a light (`crate::light::LightSamplerKind`): `bvh` by
+/// importance at the shading point, `power` (default) in proportion to power, `uniform` alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightSamplerDesc {
+    Bvh,
+    #[default]
+    Power,
+    Uniform,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PathDesc {
@@ -35,6 +46,7 @@ pub struct PathDesc {
     pub rr_depth: i32,
     pub hide_emitters: bool,
     pub strategy: StrategyDesc,
+    pub light_sampler: LightSamplerDesc,
 }
 
 impl Default for PathDesc {
@@ -44,6 +56,7 @@ impl Default for PathDesc {
             rr_depth: 5,
             hide_emitters: false,
             strategy: StrategyDesc::Mis,
+            light_sampler: LightSamplerDesc::Power,
         }
     }
 }
