@@ -4,7 +4,6 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const GOOD: &str = r#"{
   "sensor": { "type": "perspective", "fov": 40,
@@ -14,21 +13,8 @@ const GOOD: &str = r#"{
   "emitters": [ { "type": "constant", "radiance": 1 } ]
 }"#;
 
-struct Run {
-    code: Option<i32>,
-    stderr: String,
-}
-
 fn neumann(args: &[&str], dir: &Path) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_neumann"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    Run {
-        code: out.status.code(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    neumann_at(dir, args)
 }
 
 /// Write `json` as `bad.json` in a scratch dir, render it to an existing `out.exr`, and check

@@ -21,22 +21,7 @@ const SCENE: &str = r#"{
   "animation": { "fps": 10, "frames": 4, "start": 1 }
 }"#;
 
-struct Run {
-    code: Option<i32>,
-    stderr: String,
-}
-
-fn neumann(dir: &Path, args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_neumann"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    Run {
-        code: out.status.code(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
+use common::neumann_at as neumann;
 
 fn ok(dir: &Path, args: &[&str]) -> String {
     let r = neumann(dir, args);

@@ -53,3 +53,22 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// What a run of the `neumann` binary reported.
+pub struct Run {
+    pub code: Option<i32>,
+    pub stderr: String,
+}
+
+/// Run the `neumann` binary with `args` in `dir`.
+pub fn neumann_at(dir: &Path, args: &[&str]) -> Run {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neumann"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    Run {
+        code: out.status.code(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
