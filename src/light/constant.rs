@@ -63,4 +63,8 @@ impl Emitter for ConstantLight {
     fn power(&self, _aggregate: &Aggregate, scene_radius: f32) -> f32 {
         4.0 * PI * PI * scene_radius * scene_radius * self.radiance.mean()
     }
+
+    fn infinite_importance(&self) -> f32 {
+        PI * PI * self.radiance.mean()
+    }
 }

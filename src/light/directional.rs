@@ -70,4 +70,8 @@ impl Emitter for DirectionalLight {
     fn power(&self, _aggregate: &Aggregate, scene_radius: f32) -> f32 {
         PI * scene_radius * scene_radius * self.irradiance.mean()
     }
+
+    fn infinite_importance(&self) -> f32 {
+        PI * self.irradiance.mean()
+    }
 }

@@ -82,6 +82,13 @@ pub trait Emitter {
     fn bounds(&self, _aggregate: &Aggregate) -> Option<LightBounds> {
         None
     }
+
+    /// For a light at infinity, π times the largest irradiance it gives a surface, the scale of
+    /// [`LightBounds::importance`] (π² L̄ for the constant environment, π Ē for a directional
+    /// light); 0 for bounded lights.
+    fn infinite_importance(&self) -> f32 {
+        0.0
+    }
 }
 
 /// A sampled emitter point as seen from a reference point.
@@ -148,6 +155,9 @@ macro_rules! lights {
             }
             fn bounds(&self, aggregate: &Aggregate) -> Option<LightBounds> {
                 match self { $(Light::$variant(l) => l.bounds(aggregate)),* }
+            }
+            fn infinite_importance(&self) -> f32 {
+                match self { $(Light::$variant(l) => l.infinite_importance()),* }
             }
         }
     };

@@ -9,10 +9,15 @@
 //!   in proportion to its [`LightBounds::importance`]. The probability of a light is the product
 //!   of the choices on its path from the root, which [`LightSampler::pmf`] recomputes the same
 //!   way (so `sample` and `pmf` agree exactly, as MIS needs).
+//! * `bvh_adaptive`: the same tree, but the infinite lights' share is set at each shading point:
+//!   their total [`super::Emitter::infinite_importance`] (π times the largest irradiance they
+//!   give a surface, the scale of an importance) over itself plus the root's importance at `p`,
+//!   `n`; among themselves they are chosen in proportion to theirs. A small light close by then
+//!   takes most picks from the sky, and a bright point light keeps its share on the seed scenes.
 //! * `power` (default): in proportion to each light's power estimate, wherever the shading
-//!   point is. (`bvh` lowers the noise of `torus_knot` enough for the Mitsuba block test to
+//!   point is. (`bvh` and `bvh_adaptive` lower the noise of `torus_knot` enough for the Mitsuba block test to
 //!   reject it, as `uniform`, Mitsuba's own rule, does too: a disagreement that the power
-//!   pick's noise hides, not the sampler's, which is why `bvh` is not yet the default.)
+//!   pick's noise hides, not the sampler's, which is why neither is yet the default.)
 //! * `uniform`: every light alike (Mitsuba's rule).
 //!
 //! A scene with one light never traverses anything: the light has probability 1.
@@ -24,6 +29,9 @@ use std::f32::consts::PI;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LightSamplerKind {
     Bvh,
+    /// The light BVH with the infinite lights' share set at each shading point, in proportion
+    /// to their [`super::Emitter::infinite_importance`] against the tree root's importance.
+    BvhAdaptive,
     #[default]
     Power,
     Uniform,
@@ -208,13 +216,27 @@ impl LightSampler {
     /// A sampler of `kind` over lights with power estimates `powers` and, for bounded lights,
     /// `bounds` (`None`: infinite).
     pub fn new(kind: LightSamplerKind, powers: &[f32], bounds: &[Option<LightBounds>]) -> Self {
+        Self::with_infinite(kind, powers, bounds, &vec![0.0; powers.len()])
+    }
+
+    /// As [`LightSampler::new`], with the infinite lights' importances (for `BvhAdaptive`).
+    pub fn with_infinite(
+        kind: LightSamplerKind,
+        powers: &[f32],
+        bounds: &[Option<LightBounds>],
+        infinite: &[f32],
+    ) -> Self {
         assert_eq!(powers.len(), bounds.len());
+        assert_eq!(powers.len(), infinite.len());
         let inner = match (powers.len(), kind) {
             (0, _) => Inner::Empty,
             (1, _) => Inner::Single,
             (_, LightSamplerKind::Power) => Inner::Table(Table::new(powers)),
             (n, LightSamplerKind::Uniform) => Inner::Table(Table::new(&vec![1.0; n])),
-            (_, LightSamplerKind::Bvh) => Inner::Bvh(Box::new(Bvh::new(bounds))),
+            (_, LightSamplerKind::Bvh) => Inner::Bvh(Box::new(Bvh::new(bounds, None))),
+            (_, LightSamplerKind::BvhAdaptive) => {
+                Inner::Bvh(Box::new(Bvh::new(bounds, Some(infinite))))
+            }
         };
         Self { inner }
     }
@@ -314,14 +336,17 @@ struct Bvh {
     /// Per light: its path from the root (bit k: which child at depth k), or `NONE` for
     /// infinite lights and lights of zero power.
     trail: Vec<u64>,
-    /// Probability of choosing an infinite light (rather than the tree).
+    /// Probability of choosing an infinite light (rather than the tree), when fixed.
     p_infinite: f32,
+    /// Adaptive share: the infinite lights' total importance (the share at `p` is this over
+    /// itself plus the root's importance there) and each one's probability among them.
+    adaptive: Option<(f32, Vec<f32>)>,
 }
 
 const NONE: u64 = u64::MAX;
 
 impl Bvh {
-    fn new(bounds: &[Option<LightBounds>]) -> Self {
+    fn new(bounds: &[Option<LightBounds>], infinite_importance: Option<&[f32]>) -> Self {
         let mut infinite = Vec::new();
         let mut bounded = Vec::new();
         for (i, b) in bounds.iter().enumerate() {
@@ -336,6 +361,7 @@ impl Bvh {
             nodes: Vec::new(),
             trail: vec![NONE; bounds.len()],
             p_infinite: 0.0,
+            adaptive: None,
         };
         if !bounded.is_empty() {
             bvh.build(&mut bounded, 0, 0);
@@ -347,7 +373,39 @@ impl Bvh {
         } else {
             0.0
         };
+        if let Some(imp) = infinite_importance {
+            let w: Vec<f32> = bvh
+                .infinite
+                .iter()
+                .map(|&i| imp[i as usize].max(0.0))
+                .collect();
+            let total: f32 = w.iter().sum();
+            if n_inf > 0.0 && n_tree > 0.0 && total > 0.0 && total.is_finite() {
+                bvh.adaptive = Some((total, w.iter().map(|x| x / total).collect()));
+            }
+        }
         bvh
+    }
+
+    /// The infinite lights' share at `p`, `n`.
+    #[inline]
+    fn p_infinite_at(&self, p: Vec3, n: Vec3) -> f32 {
+        match &self.adaptive {
+            None => self.p_infinite,
+            Some((total, _)) => {
+                let root = self.nodes[0].lb.importance(p, n) as f64;
+                (*total as f64 / (*total as f64 + root)) as f32
+            }
+        }
+    }
+
+    /// Probability of infinite light number `k` among the infinite lights.
+    #[inline]
+    fn p_among_infinite(&self, k: usize) -> f32 {
+        match &self.adaptive {
+            None => 1.0 / self.infinite.len() as f32,
+            Some((_, w)) => w[k],
+        }
     }
 
     /// Append the subtree over `lights` (depth `depth`, path `trail`); returns its bounds.
@@ -395,15 +453,28 @@ impl Bvh {
 
     fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
         let n_inf = self.infinite.len();
-        if u < self.p_infinite {
-            let k = ((u / self.p_infinite * n_inf as f32) as usize).min(n_inf - 1);
-            return Some((self.infinite[k] as usize, self.p_infinite / n_inf as f32));
+        let p_inf = self.p_infinite_at(p, n);
+        if u < p_inf {
+            let k = match &self.adaptive {
+                None => ((u / p_inf * n_inf as f32) as usize).min(n_inf - 1),
+                Some((_, w)) => {
+                    let mut v = u / p_inf;
+                    let mut k = 0;
+                    while k + 1 < n_inf && (v >= w[k] || w[k] == 0.0) {
+                        v -= w[k];
+                        k += 1;
+                    }
+                    k
+                }
+            };
+            let pk = self.p_among_infinite(k);
+            return (pk > 0.0).then(|| (self.infinite[k] as usize, p_inf * pk));
         }
         if self.nodes.is_empty() {
             return None;
         }
-        let mut u = ((u - self.p_infinite) / (1.0 - self.p_infinite)).min(ONE_MINUS_EPSILON);
-        let mut pmf = 1.0 - self.p_infinite;
+        let mut u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
+        let mut pmf = 1.0 - p_inf;
         let mut i = 0;
         loop {
             let node = &self.nodes[i];
@@ -427,13 +498,12 @@ impl Bvh {
     fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
         let mut trail = self.trail[light];
         if trail == NONE {
-            return if self.infinite.contains(&(light as u32)) {
-                self.p_infinite / self.infinite.len() as f32
-            } else {
-                0.0
+            return match self.infinite.iter().position(|&i| i as usize == light) {
+                Some(k) => self.p_infinite_at(p, n) * self.p_among_infinite(k),
+                None => 0.0,
             };
         }
-        let mut pmf = 1.0 - self.p_infinite;
+        let mut pmf = 1.0 - self.p_infinite_at(p, n);
         let mut i = 0;
         loop {
             let node = &self.nodes[i];
@@ -617,21 +687,52 @@ mod tests {
     #[test]
     fn bvh_pmf_sums_to_one_and_matches_sample() {
         let (powers, bounds) = mixed();
-        let s = LightSampler::new(LightSamplerKind::Bvh, &powers, &bounds);
+        let infinite: Vec<f32> = (0..bounds.len())
+            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
+            .collect();
+        for kind in [LightSamplerKind::Bvh, LightSamplerKind::BvhAdaptive] {
+            let s = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
+            pmf_sums_to_one(&s, bounds.len(), kind == LightSamplerKind::Bvh);
+        }
+    }
+
+    fn pmf_sums_to_one(s: &LightSampler, n_lights: usize, fixed_share: bool) {
         let mut rng = Rng::from_u64(3);
-        let n_lights = bounds.len();
         for _ in 0..500 {
             let (p, n) = random_point(&mut rng);
             let total: f64 = (0..n_lights).map(|i| s.pmf(p, n, i) as f64).sum();
             assert!((total - 1.0).abs() < 1e-5, "Σ pmf = {total} at {p}");
             assert_eq!(s.pmf(p, n, n_lights - 2), 0.0, "zero power");
-            assert_eq!(s.pmf(p, n, 0), 1.0 / 3.0, "infinite share: 2/3 for two");
+            if fixed_share {
+                assert_eq!(s.pmf(p, n, 0), 1.0 / 3.0, "infinite share: 2/3 for two");
+            } else {
+                assert!((s.pmf(p, n, 0) / s.pmf(p, n, 1) - 6.0).abs() < 1e-4);
+            }
             for _ in 0..20 {
                 let (i, pmf) = s.sample(p, n, rng.next_1d()).expect("an infinite light");
                 assert!(pmf > 0.0);
                 assert_eq!(pmf, s.pmf(p, n, i), "light {i} at {p}");
             }
         }
+    }
+
+    /// The adaptive share's pick follows its pmf too.
+    #[test]
+    fn bvh_adaptive_chi2_sample() {
+        let (powers, bounds) = mixed();
+        let mut infinite = vec![0.0; bounds.len()];
+        infinite[0] = 2.0;
+        infinite[1] = 0.7;
+        let s =
+            LightSampler::with_infinite(LightSamplerKind::BvhAdaptive, &powers, &bounds, &infinite);
+        let (p, n) = (Vec3::new(-1.5, 2.0, 0.3), Vec3::new(0.8, 0.0, 0.6));
+        chi2::assert_chi2(
+            "light BVH sampler, adaptive infinite share",
+            &chi2::Discrete { n: bounds.len() },
+            &chi2::Chi2Config::default(),
+            |rng| s.sample(p, n, rng.next_1d()).map(|(i, _)| i),
+            |i| s.pmf(p, n, i),
+        );
     }
 
     /// The lights picked at a shading point follow the pmf there (χ² over the lights).

@@ -28,8 +28,9 @@ use std::f64::consts::PI;
 
 /// Upper bound on the number of χ² runs at [`SIGNIFICANCE`] in the whole test suite (Bonferroni
 /// correction): 112 BSDF runs (`bsdf/`), 6 shape direction samplers (`shape/tests.rs`), the
-/// wavelength sampler (`spectrum/sampled.rs`) and the light sampler (`light/sampler.rs`) are 120.
-pub const CHI2_RUNS: usize = 120;
+/// wavelength sampler (`spectrum/sampled.rs`) and the light sampler's three (`light/sampler.rs`:
+/// the power table, the light BVH and its adaptive infinite share) are 122.
+pub const CHI2_RUNS: usize = 122;
 /// Per-run rejection threshold for the p-value.
 pub const SIGNIFICANCE: f64 = 0.01 / CHI2_RUNS as f64;
 /// Cells expecting fewer samples than this are pooled.

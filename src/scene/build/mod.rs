@@ -259,11 +259,13 @@ impl Builder<'_> {
         let kind = match &desc.integrator {
             IntegratorDesc::Path(p) => match p.light_sampler {
                 LightSamplerDesc::Bvh => LightSamplerKind::Bvh,
+                LightSamplerDesc::BvhAdaptive => LightSamplerKind::BvhAdaptive,
                 LightSamplerDesc::Power => LightSamplerKind::Power,
                 LightSamplerDesc::Uniform => LightSamplerKind::Uniform,
             },
         };
-        let light_sampler = LightSampler::new(kind, &powers, &bounds);
+        let infinite: Vec<f32> = lights.iter().map(|l| l.infinite_importance()).collect();
+        let light_sampler = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
 
         Ok(Scene {
             aggregate,

@@ -32,6 +32,8 @@ pub enum StrategyDesc {
 #[serde(rename_all = "lowercase")]
 pub enum LightSamplerDesc {
     Bvh,
+    #[serde(rename = "bvh_adaptive")]
+    BvhAdaptive,
     #[default]
     Power,
     Uniform,
