@@ -1,6 +1,6 @@
 //! Choosing one light for next-event estimation.
 //!
-//! Three rules (`integrator.light_sampler`, scenes/README.md):
+//! Four rules (`integrator.light_sampler`, scenes/README.md):
 //! * `bvh`: pbrt-v4's `BVHLightSampler` (Conty Estevez & Kulla 2018, "Importance
 //!   sampling of many lights with adaptive tree splitting"). Infinite lights (constant,
 //!   directional) share a fixed probability `n_inf / (n_inf + 1)` (the 1 standing for all the
@@ -9,15 +9,12 @@
 //!   in proportion to its [`LightBounds::importance`]. The probability of a light is the product
 //!   of the choices on its path from the root, which [`LightSampler::pmf`] recomputes the same
 //!   way (so `sample` and `pmf` agree exactly, as MIS needs).
-//! * `bvh_adaptive`: the same tree, but the infinite lights' share is set at each shading point:
+//! * `bvh_adaptive` (default): the same tree, but the infinite lights' share is set at each shading point:
 //!   their total [`super::Emitter::infinite_importance`] (π times the largest irradiance they
 //!   give a surface, the scale of an importance) over itself plus the root's importance at `p`,
 //!   `n`; among themselves they are chosen in proportion to theirs. A small light close by then
 //!   takes most picks from the sky, and a bright point light keeps its share on the seed scenes.
-//! * `power` (default): in proportion to each light's power estimate, wherever the shading
-//!   point is. (`bvh` and `bvh_adaptive` lower the noise of `torus_knot` enough for the Mitsuba block test to
-//!   reject it, as `uniform`, Mitsuba's own rule, does too: a disagreement that the power
-//!   pick's noise hides, not the sampler's, which is why neither is yet the default.)
+//! * `power`: in proportion to each light's power estimate, wherever the shading point is.
 //! * `uniform`: every light alike (Mitsuba's rule).
 //!
 //! A scene with one light never traverses anything: the light has probability 1.
@@ -31,8 +28,8 @@ pub enum LightSamplerKind {
     Bvh,
     /// The light BVH with the infinite lights' share set at each shading point, in proportion
     /// to their [`super::Emitter::infinite_importance`] against the tree root's importance.
-    BvhAdaptive,
     #[default]
+    BvhAdaptive,
     Power,
     Uniform,
 }

@@ -27,14 +27,15 @@ pub enum StrategyDesc {
 }
 
 /// How next-event estimation picks a light (`crate::light::LightSamplerKind`): `bvh` by
-/// importance at the shading point, `power` (default) in proportion to power, `uniform` alike.
+/// importance at the shading point, `bvh_adaptive` (default) the same with the infinite lights'
+/// share weighed at each point, `power` in proportion to power, `uniform` alike.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LightSamplerDesc {
     Bvh,
+    #[default]
     #[serde(rename = "bvh_adaptive")]
     BvhAdaptive,
-    #[default]
     Power,
     Uniform,
 }
@@ -58,7 +59,7 @@ impl Default for PathDesc {
             rr_depth: 5,
             hide_emitters: false,
             strategy: StrategyDesc::Mis,
-            light_sampler: LightSamplerDesc::Power,
+            light_sampler: LightSamplerDesc::BvhAdaptive,
         }
     }
 }
