@@ -52,6 +52,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tools"))
 
 SAMPLERS = ["independent", "stratified", "multijitter", "ldsampler"]
+NEUMANN_SAMPLERS = ["scene"]
 SEED_BASE = 1_000_000
 BIG_LAUNCH = 16 * 1024 * 1024
 EPS = 1e-2
@@ -102,10 +103,13 @@ class Bench:
         self.tmp = Path(tempfile.mkdtemp(prefix="neumann_bench_"))
 
     # -- neumann -------------------------------------------------------------------------------
-    def neumann_point(self, scene: Path, spp: int, rep: int, ref: np.ndarray, extra: list[str]):
+    def neumann_point(self, scene: Path, spp: int, rep: int, ref: np.ndarray, extra: list[str],
+                      sampler: str):
         out = self.tmp / "n.exr"
         cmd = [self.a.neumann, "render", str(scene), "--spp", str(spp), "--seed",
                str(SEED_BASE + rep), "-o", str(out)] + extra
+        if sampler != "scene":
+            cmd += ["--sampler", sampler]
         t0 = time.perf_counter()
         p = subprocess.run(cmd, capture_output=True, text=True)
         dt = time.perf_counter() - t0
@@ -143,6 +147,17 @@ def interp_time(points: list[tuple[float, float]], target: float) -> float | Non
     return None
 
 
+def time_to(points: list[tuple[float, float]], target: float) -> tuple[float | None, bool]:
+    """As `interp_time`; a curve that stops above `target` is extended from its last point along
+    relMSE ∝ 1/seconds (an unbiased estimator above the reference's floor). Returns (seconds,
+    extrapolated)."""
+    t = interp_time(points, target)
+    if t is not None or not points:
+        return t, False
+    t_last, e_last = max(points)
+    return (t_last * e_last / target, True) if e_last > target else (None, False)
+
+
 def summarize(rows: list[dict]) -> dict:
     """Per (renderer, sampler): mean seconds and relMSE per spp over the repeats."""
     by: dict = {}
@@ -162,11 +177,12 @@ def chart(path: Path, scene: str, curves: dict, floor: float):
     import matplotlib.pyplot as plt
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4))
     for (renderer, sampler), pts in sorted(curves.items()):
-        label = renderer if renderer == "neumann" else f"Mitsuba {sampler}"
+        label = f"neumann {sampler}" if renderer == "neumann" else f"Mitsuba {sampler}"
         style = "-o" if renderer == "neumann" else "--s"
         ax0.loglog([p[1] for p in pts], [p[2] for p in pts], style, label=label, ms=3)
         ax1.loglog([p[0] for p in pts], [p[2] for p in pts], style, label=label, ms=3)
-    n = curves.get(("neumann", "independent"))
+    n = curves.get(("neumann", "independent")) or next(
+        (v for (r, _), v in sorted(curves.items()) if r == "neumann"), None)
     if n:
         s0, e0 = n[0][0], n[0][2]
         xs = [p[0] for p in n]
@@ -191,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--ladder", default="16,64,256,1024", help="spp ladder (comma-separated)")
     ap.add_argument("--repeats", type=int, default=2, help="renders per point")
     ap.add_argument("--samplers", default=",".join(SAMPLERS), help="Mitsuba samplers")
+    ap.add_argument("--neumann-samplers", default=",".join(NEUMANN_SAMPLERS),
+                    help="neumann samplers (`render --sampler`; `scene`: the scene's own)")
     ap.add_argument("--threads", type=int, default=None, help="threads for both renderers")
     ap.add_argument("--out", type=Path, default=REPO / "validation" / "bench")
     ap.add_argument("--neumann", default=str(REPO / "target" / "release" / "neumann"))
@@ -203,6 +221,7 @@ def main(argv=None) -> int:
         a.out = Path(tempfile.mkdtemp(prefix="neumann_bench_quick_"))
     ladder = [int(x) for x in a.ladder.split(",")]
     samplers = [s for s in a.samplers.split(",") if s]
+    n_samplers = [s for s in a.neumann_samplers.split(",") if s]
     if not Path(a.neumann).exists():
         raise SystemExit(f"bench: {a.neumann} not found (cargo build --release)")
     if a.threads:
@@ -229,9 +248,11 @@ def main(argv=None) -> int:
         frame = (meta.get("motion") or {}).get("frame")
         conv = bench.converter.convert_file(scene)
         neumann_only = conv.needs_bands() or conv.animated()
+        scene_sampler = (json.loads(scene.read_text()).get("sensor", {}).get("sampler", {})
+                         .get("type", "independent"))
         H, W = conv.height, conv.width
         rows, jit = [], {}
-        msc = {}
+        msc, per_spp = {}, {}
         if not neumann_only:
             for s in samplers:
                 sc, t_load = bench.mitsuba_scene(conv, s, ladder[0])
@@ -243,18 +264,25 @@ def main(argv=None) -> int:
                 out_args = []
                 if frame is not None:
                     out_args = ["--frames", str(frame)]
-                dt, e, rays = bench.neumann_point(scene, spp, rep, ref, out_args)
-                rows.append(dict(scene=name, renderer="neumann", sampler="independent", spp=spp,
-                                 repeat=rep, seconds=f"{dt:.4f}", rel_mse=f"{e:.6e}",
-                                 rays_per_s=f"{rays:.4e}" if rays else "", note="whole process"))
-                print(f"{name}: neumann {spp} spp #{rep}: {dt:.2f} s, relMSE {e:.3e}", flush=True)
+                for ns in n_samplers:
+                    dt, e, rays = bench.neumann_point(scene, spp, rep, ref, out_args, ns)
+                    label = scene_sampler if ns == "scene" else ns
+                    rows.append(dict(scene=name, renderer="neumann", sampler=label, spp=spp,
+                                     repeat=rep, seconds=f"{dt:.4f}", rel_mse=f"{e:.6e}",
+                                     rays_per_s=f"{rays:.4e}" if rays else "", note="whole process"))
+                    print(f"{name}: neumann {label} {spp} spp #{rep}: {dt:.2f} s, relMSE {e:.3e}",
+                          flush=True)
                 for s in ([] if neumann_only else samplers):
                     img, t = bench.mitsuba_render(msc[s], spp, SEED_BASE + rep)
                     note = "one launch"
                     if W * H * spp < BIG_LAUNCH:
+                        # Seconds per spp of a launch big enough to fill both cores, measured once
+                        # per sampler and repeat (at the first small point, so still interleaved).
                         big = math.ceil(BIG_LAUNCH / (W * H))
-                        _, tb = bench.mitsuba_render(msc[s], big, SEED_BASE + 500_000 + rep)
-                        t = tb * spp / big
+                        if (s, rep) not in per_spp:
+                            _, tb = bench.mitsuba_render(msc[s], big, SEED_BASE + 500_000 + rep)
+                            per_spp[(s, rep)] = tb / big
+                        t = per_spp[(s, rep)] * spp
                         note = f"scaled from a {big}-spp launch"
                     e = rel_mse(img, ref)
                     rows.append(dict(scene=name, renderer="mitsuba", sampler=s, spp=spp, repeat=rep,
@@ -269,7 +297,10 @@ def main(argv=None) -> int:
         entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {}}
         for k, pts in curves.items():
             tp = [(p[1], p[2]) for p in pts]
-            entry["times"][k] = (interp_time(tp, 1e-2), interp_time(tp, 1e-3))
+            (t2, x2), (t3, x3) = time_to(tp, 1e-2), time_to(tp, 1e-3)
+            entry["times"][k] = (t2, t3)
+            if x2 or x3:
+                entry.setdefault("extrapolated", set()).add(k)
         summary.append(entry)
     write_readme(a.out, summary, ladder, a.repeats)
     print(f"bench: wrote {a.out}")
@@ -278,6 +309,38 @@ def main(argv=None) -> int:
 
 def fmt(t):
     return "—" if t is None else f"{t:.2f} s"
+
+
+def best_neumann(e) -> str:
+    """neumann's sampler that reaches relMSE 1e-3 (else 1e-2) soonest."""
+    cands = [(s, t) for (r, s), t in e["times"].items() if r == "neumann"]
+    for i in (1, 0):
+        timed = [(t[i], s) for s, t in cands if t[i] is not None]
+        if timed:
+            return min(timed)[1]
+    return cands[0][0] if cands else "independent"
+
+
+def overview(summary: list) -> list[str]:
+    """One row per scene that Mitsuba renders: neumann's best sampler against Mitsuba's default
+    (`independent`) and its best sampler for that scene, as ratios of the times to reach relMSE
+    1e-2 and 1e-3 (below 1: neumann ahead; the issue's target is ≤ 1, its goal ≤ 0.5)."""
+    lines = ["| scene | neumann | vs Mitsuba `independent` (1e-2 / 1e-3) | Mitsuba's best | vs best (1e-2 / 1e-3) |",
+             "|---|---|---|---|---|"]
+    for e in summary:
+        if e["neumann_only"]:
+            continue
+        ns = best_neumann(e)
+        n = e["times"].get(("neumann", ns), (None, None))
+        mits = {s: t for (r, s), t in e["times"].items() if r == "mitsuba"}
+        def ratio(m):
+            return " / ".join("—" if (a is None or b is None) else f"{a / b:.2f}" for a, b in zip(n, m))
+        timed = [(t[1] if t[1] is not None else math.inf, t[0] if t[0] is not None else math.inf, s)
+                 for s, t in mits.items()]
+        best = min(timed)[2] if timed and min(timed)[:2] != (math.inf, math.inf) else None
+        lines.append(f"| {e['scene']} | `{ns}` | {ratio(mits.get('independent', (None, None)))} | "
+                     f"`{best}` | {ratio(mits[best]) if best else '—'} |")
+    return lines + [""]
 
 
 def write_readme(out: Path, summary: list, ladder, repeats):
@@ -289,18 +352,20 @@ def write_readme(out: Path, summary: list, ladder, repeats):
              "16 M paths timed on a larger launch and scaled. relMSE against the committed "
              "references (ε = 0.01, mean of R, G, B). Time to reach a relMSE by log–log "
              "interpolation of the mean curve; ratio = neumann's time ÷ Mitsuba's (below 1: "
-             "neumann ahead). See the script's docstring for every rule.", ""]
+             "neumann ahead). See the script's docstring for every rule.", "",
+             "## Overview", ""] + overview(summary)
     for e in summary:
         lines += [f"## {e['scene']}", "", f"![{e['scene']}]({e['scene']}.png)", "",
                   f"Reference noise floor (relMSE): {e['floor']:.2e}."]
         if e["neumann_only"]:
             lines.append(" Dispersive or animated: Mitsuba cannot render it directly, neumann alone.")
         lines += ["", "| renderer | to relMSE 1e-2 | to 1e-3 | ratio 1e-2 | ratio 1e-3 |", "|---|---|---|---|---|"]
-        n = e["times"].get(("neumann", "independent"), (None, None))
+        n = e["times"].get(("neumann", best_neumann(e)), (None, None))
         for (r, s), (t2, t3) in sorted(e["times"].items()):
-            label = "neumann" if r == "neumann" else f"Mitsuba `{s}`"
+            label = f"neumann `{s}`" if r == "neumann" else f"Mitsuba `{s}`"
             ratio = lambda nt, mt: "—" if (nt is None or mt is None or r == "neumann") else f"{nt / mt:.2f}"
-            lines.append(f"| {label} | {fmt(t2)} | {fmt(t3)} | {ratio(n[0], t2)} | {ratio(n[1], t3)} |")
+            x = " (extrapolated ∝ 1/t)" if (r, s) in e.get("extrapolated", ()) else ""
+            lines.append(f"| {label}{x} | {fmt(t2)} | {fmt(t3)} | {ratio(n[0], t2)} | {ratio(n[1], t3)} |")
         if e["jit"]:
             lines += ["", "Mitsuba load + JIT (first render, excluded): " +
                       ", ".join(f"{s} {t:.2f} s" for s, t in e["jit"].items()) + "."]
