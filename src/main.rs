@@ -77,7 +77,7 @@ struct RenderArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
-    /// Print ray and path counters.
+    /// Print ray and path counters, and the scene load and BVH build times.
     #[arg(long)]
     stats: bool,
 }
@@ -246,7 +246,19 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "render".into());
+    let t_load = std::time::Instant::now();
     let (sc, settings) = neumann::render::load_file(&a.scene).map_err(Failure::user)?;
+    if a.stats {
+        let bvh = sc.aggregate.bvh().stats();
+        eprintln!(
+            "neumann: stats: scene load {:.3} s, BVH build {:.3} s ({} primitives, {} nodes, {} leaves)",
+            t_load.elapsed().as_secs_f64(),
+            sc.aggregate.build_seconds(),
+            bvh.primitives,
+            bvh.interior_nodes,
+            bvh.leaves
+        );
+    }
     let budget = a.time_budget.map(Duration::from_secs_f64);
     let opts = RenderSettings {
         spp: a.spp.unwrap_or(if budget.is_some() {
@@ -362,8 +374,8 @@ impl RenderJob<'_> {
         if self.args.stats {
             let s = &out.stats;
             eprintln!(
-                "neumann: stats: paths {} rays {} shadow rays {}",
-                s.paths, s.rays, s.shadow_rays
+                "neumann: stats: paths {} rays {} shadow rays {}, render {:.4} s",
+                s.paths, s.rays, s.shadow_rays, out.seconds
             );
         }
     }

@@ -89,6 +89,38 @@ fn xyz_spectral_and_variance_channels() {
 }
 
 #[test]
+fn stats_report_load_build_and_render_times() {
+    // tools/scaling.py reads these two lines; keep their shape.
+    let dir = scratch("stats");
+    std::fs::write(dir.join("s.json"), SCENE).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_neumann"))
+        .args(["render", "s.json", "-q", "--stats", "--spp", "2"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let load = err
+        .lines()
+        .find(|l| l.starts_with("neumann: stats: scene load "))
+        .unwrap_or_else(|| panic!("no load line in {err}"));
+    assert!(
+        load.contains(" s, BVH build ")
+            && load.ends_with(" leaves)")
+            && load.contains("(1 primitives,"),
+        "{load}"
+    );
+    let counters = err
+        .lines()
+        .find(|l| l.starts_with("neumann: stats: paths 384 rays "))
+        .unwrap_or_else(|| panic!("no counters line in {err}"));
+    assert!(
+        counters.contains(" shadow rays ") && counters.contains(", render "),
+        "{counters}"
+    );
+}
+
+#[test]
 fn seed_and_spp_flags_override_the_scene() {
     let dir = scratch("flags");
     std::fs::write(dir.join("s.json"), SCENE).unwrap();

@@ -28,7 +28,8 @@ motion blur (their references are sums over bands / time averages of static rend
 Outputs in --out (default validation/bench): `<scene>.csv`, `<scene>.png` (relMSE against
 seconds and against spp, log–log, with the 1/spp slope and the reference floor), and README.md
 (per scene: time to reach relMSE 1e-2 and 1e-3 per renderer/sampler, by log–log interpolation,
-the efficiency ratio neumann ÷ Mitsuba, machine, date, commit).
+the efficiency ratio neumann ÷ Mitsuba, machine, date, commit; then the section `scaling.md` that
+tools/scaling.py wrote in --out, when there is one).
 """
 from __future__ import annotations
 
@@ -305,6 +306,10 @@ def write_readme(out: Path, summary: list, ladder, repeats):
             lines += ["", "Mitsuba load + JIT (first render, excluded): " +
                       ", ".join(f"{s} {t:.2f} s" for s, t in e["jit"].items()) + "."]
         lines.append("")
+    # The scaling study (tools/scaling.py) writes its section beside; embed it when present.
+    scaling = out / "scaling.md"
+    if scaling.exists():
+        lines += [scaling.read_text().rstrip(), ""]
     (out / "README.md").write_text("\n".join(lines))
 
 

@@ -74,6 +74,8 @@ pub struct Aggregate {
     /// The animated shapes (see *Motion blur* above).
     instances: Vec<Instance>,
     bounds: Aabb,
+    /// Wall-clock seconds [`Aggregate::with_params`] took (all BVHs), for `render --stats`.
+    build_seconds: f64,
 }
 
 /// An animated shape: its object-space BVH and its world bounds over all times.
@@ -91,6 +93,7 @@ impl Aggregate {
 
     /// [`Aggregate::new`] with explicit BVH build settings (for tuning and benchmarks).
     pub fn with_params(shapes: Vec<Shape>, params: &BuildParams) -> Aggregate {
+        let t0 = std::time::Instant::now();
         type Indexed<'a> = Vec<(u32, &'a Shape)>;
         let (moving, fixed): (Indexed, Indexed) =
             (0..).zip(&shapes).partition(|(_, s)| s.motion().is_some());
@@ -111,6 +114,7 @@ impl Aggregate {
             bvh,
             instances,
             bounds,
+            build_seconds: t0.elapsed().as_secs_f64(),
         }
     }
 
@@ -196,6 +200,11 @@ impl Aggregate {
     /// The world BVH of the static shapes.
     pub fn bvh(&self) -> &Bvh {
         &self.bvh
+    }
+
+    /// Wall-clock seconds the build took: the world BVH and every instance's.
+    pub fn build_seconds(&self) -> f64 {
+        self.build_seconds
     }
 
     /// Number of animated shapes (instances).
