@@ -143,13 +143,17 @@ def write_ply(path: Path, verts: np.ndarray, faces: np.ndarray):
 
 
 def median_rows(rows: list[dict], key: str) -> list[dict]:
-    """Per value of `key`, the median of every numeric field over the repeats."""
+    """Per value of `key`, the median of every numeric field over the repeats (each field on its
+    own), its minimum as `<field>_min` (the run least disturbed by other work on the machine),
+    and the runs themselves as `runs`."""
     out = []
     for k in sorted({r[key] for r in rows}):
         rs = [r for r in rows if r[key] == k]
         m = dict(rs[0])
         for f in FIELDS[6:]:
             m[f] = statistics.median(r[f] for r in rs)
+            m[f + "_min"] = min(r[f] for r in rs)
+        m["runs"] = rs
         out.append(m)
     return out
 
@@ -161,10 +165,12 @@ def fit_exponent(xs, ys) -> float | None:
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
 
-def fitted(points: list[dict], size) -> str:
-    big = [m for m in points if size(m) >= FIT_FROM]
-    e = fit_exponent([size(m) for m in big], [m["render_s"] for m in big])
-    return "—" if e is None else f"{e:.2f}"
+def fitted(points: list[dict], size, field: str = "render_s", at_least: float = FIT_FROM) -> str:
+    """The log–log exponent of `field` against `size`, of the medians and of the minima."""
+    big = [m for m in points if size(m) >= at_least]
+    xs = [size(m) for m in big]
+    e, e_min = fit_exponent(xs, [m[field] for m in big]), fit_exponent(xs, [m[field + "_min"] for m in big])
+    return "—" if e is None else f"{e:.2f} (medians), {e_min:.2f} (minima)"
 
 
 def chart_render(path: Path, pix: list[dict], spp: list[dict]):
@@ -179,8 +185,12 @@ def chart_render(path: Path, pix: list[dict], spp: list[dict]):
     fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4), squeeze=False)
     for ax, (pts, x, xlabel, title) in zip(axes[0], panels):
         xs = [x(m) for m in pts]
-        for f, style, label in [("wall_s", "-s", "whole process (wall)"), ("render_s", "-o", "render (neumann)")]:
+        for f, style, label in [("wall_s", "-s", "whole process (wall), median"),
+                                ("render_s", "-o", "render (neumann), median")]:
             ax.loglog(xs, [m[f] for m in pts], style, ms=4, label=label)
+        ax.loglog(xs, [m["render_s_min"] for m in pts], "--", color="C1", lw=1, label="render, minimum")
+        ax.scatter([x(r) for m in pts for r in m["runs"]], [r["render_s"] for m in pts for r in m["runs"]],
+                   s=10, color="C1", alpha=0.35, label="render, each run")
         x1, y1 = xs[-1], pts[-1]["render_s"]
         ax.loglog(xs, [y1 * v / x1 for v in xs], ":", color="grey", label="linear (through the largest)")
         ax.set_xlabel(xlabel)
@@ -199,16 +209,22 @@ def chart_mesh(path: Path, mesh: list[dict]):
     import matplotlib.pyplot as plt
     xs = [m["triangles"] for m in mesh]
     fig, (a0, a1, a2) = plt.subplots(1, 3, figsize=(14, 4))
-    a0.loglog(xs, [m["bvh_build_s"] for m in mesh], "-o", ms=4, label="BVH build")
-    a0.loglog(xs, [m["load_s"] for m in mesh], "-s", ms=4, label="scene load (PLY read + build)")
+    a0.loglog(xs, [m["bvh_build_s"] for m in mesh], "-o", ms=4, label="BVH build, median")
+    a0.scatter([r["triangles"] for m in mesh for r in m["runs"]], [r["bvh_build_s"] for m in mesh for r in m["runs"]],
+               s=10, color="C0", alpha=0.35, label="BVH build, each run")
+    a0.loglog(xs, [m["load_s"] for m in mesh], "-s", ms=4, label="scene load (PLY read + build), median")
     ref = mesh[-1]["bvh_build_s"]
     a0.loglog(xs, [ref * v / xs[-1] for v in xs], ":", color="grey", label="linear")
     a0.set_ylabel("seconds")
     a0.set_title("build time against triangles")
     a1.loglog(xs, [m["peak_rss_mib"] for m in mesh], "-o", ms=4, label="peak RSS")
+    top = mesh[-1]["peak_rss_mib"]
+    a1.loglog(xs, [top * v / xs[-1] for v in xs], ":", color="grey", label="linear")
     a1.set_ylabel("MiB")
     a1.set_title("peak memory against triangles")
-    a2.semilogx(xs, [m["m_rays_per_s"] for m in mesh], "-o", ms=4, label="trace rate")
+    a2.semilogx(xs, [m["m_rays_per_s"] for m in mesh], "-o", ms=4, label="trace rate, median")
+    a2.scatter([r["triangles"] for m in mesh for r in m["runs"]], [r["m_rays_per_s"] for m in mesh for r in m["runs"]],
+               s=10, color="C0", alpha=0.35, label="each run")
     a2.set_ylabel("M rays/s")
     a2.set_ylim(bottom=0)
     a2.set_title(f"trace rate against triangles ({mesh[0]['width']}×{mesh[0]['height']}, "
@@ -236,20 +252,22 @@ def write_md(out: Path, pix, spp, mesh, a, started: str, loads: list[tuple]):
     if pix:
         lines += [f"**Pixels** (cornell_box, {pix[0]['spp']} spp). Fitted exponent of render time over the points "
                   f"from {FIT_FROM / 1e6:g} M paths: {fitted(pix, lambda m: m['width'] * m['height'] * m['spp'])}.", "",
-                  "| pixels | paths | wall s | render s | M paths/s | M rays/s | peak RSS MiB |",
-                  "|---|---|---|---|---|---|---|"]
+                  "| pixels | paths | wall s | render s | render s, min | M paths/s | M rays/s | peak RSS MiB |",
+                  "|---|---|---|---|---|---|---|---|"]
         for m in pix:
             lines.append(f"| {m['width']}×{m['height']} | {m['width'] * m['height'] * m['spp']:,} | "
-                         f"{m['wall_s']:.3f} | {m['render_s']:.3f} | {m['m_paths_per_s']:.2f} | "
-                         f"{m['m_rays_per_s']:.2f} | {m['peak_rss_mib']:.0f} |")
+                         f"{m['wall_s']:.3f} | {m['render_s']:.3f} | {m['render_s_min']:.3f} | "
+                         f"{m['m_paths_per_s']:.2f} | {m['m_rays_per_s']:.2f} | {m['peak_rss_mib']:.0f} |")
         lines.append("")
     if spp:
         lines += [f"**Samples per pixel** (cornell_box, {spp[0]['width']}²). Fitted exponent from {FIT_FROM / 1e6:g} M "
                   f"paths: {fitted(spp, lambda m: m['width'] * m['height'] * m['spp'])}.", "",
-                  "| spp | paths | wall s | render s | M paths/s | M rays/s |", "|---|---|---|---|---|---|"]
+                  "| spp | paths | wall s | render s | render s, min | M paths/s | M rays/s |",
+                  "|---|---|---|---|---|---|---|"]
         for m in spp:
             lines.append(f"| {m['spp']} | {m['width'] * m['height'] * m['spp']:,} | {m['wall_s']:.3f} | "
-                         f"{m['render_s']:.3f} | {m['m_paths_per_s']:.2f} | {m['m_rays_per_s']:.2f} |")
+                         f"{m['render_s']:.3f} | {m['render_s_min']:.3f} | {m['m_paths_per_s']:.2f} | "
+                         f"{m['m_rays_per_s']:.2f} |")
         lines.append("")
     if mesh:
         lines += ["![build time, memory and trace rate against triangles](scaling_mesh.png)", "",
@@ -257,21 +275,21 @@ def write_md(out: Path, pix, spp, mesh, a, started: str, loads: list[tuple]):
                   f"{mesh[0]['spp']} spp). Peak RSS is the "
                   "whole process (film, scene, BVH, the PLY read); bytes/triangle is the RSS growth "
                   "from the previous size divided by the triangles added.", "",
-                  "| triangles | primitives | scene load s | BVH build s | build ns/triangle | peak RSS MiB | bytes/triangle | M rays/s | render s |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| triangles | primitives | scene load s | BVH build s | BVH build s, min | build ns/primitive (min) | peak RSS MiB | bytes/triangle | M rays/s | render s |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         prev = None
         for m in mesh:
             per = "—"
             if prev is not None and m["triangles"] > prev["triangles"]:
                 per = f"{(m['peak_rss_mib'] - prev['peak_rss_mib']) * 2**20 / (m['triangles'] - prev['triangles']):.0f}"
             lines.append(f"| {m['triangles']:,} | {m['primitives']:,} | {m['load_s']:.3f} | {m['bvh_build_s']:.3f} | "
-                         f"{m['bvh_build_s'] / m['primitives'] * 1e9:.0f} | {m['peak_rss_mib']:.0f} | {per} | "
+                         f"{m['bvh_build_s_min']:.3f} | {m['bvh_build_s_min'] / m['primitives'] * 1e9:.0f} | "
+                         f"{m['peak_rss_mib']:.0f} | {per} | "
                          f"{m['m_rays_per_s']:.2f} | {m['render_s']:.2f} |")
             prev = m
-        e = fit_exponent([m["primitives"] for m in mesh if m["primitives"] >= 50_000],
-                         [m["bvh_build_s"] for m in mesh if m["primitives"] >= 50_000])
-        if e is not None:
-            lines += ["", f"Fitted exponent of BVH build time against primitives (from 50k): {e:.2f}."]
+        if len([m for m in mesh if m["primitives"] >= 50_000]) >= 2:
+            e = fitted(mesh, lambda m: m["primitives"], "bvh_build_s", 50_000)
+            lines += ["", f"Fitted exponent of BVH build time against primitives (from 50k): {e}."]
         lines.append("")
     (out / "scaling.md").write_text("\n".join(lines))
 
