@@ -29,7 +29,7 @@ fn many_lights(rng: &mut Rng) -> (Aggregate, Vec<Light>, Aabb) {
         .map(|p| {
             let axis = common::directions(1, rng)[0];
             let m = Mat4::from_translation(p)
-                * Mat4::from_axis_angle(axis, 6.28 * rng.next_1d())
+                * Mat4::from_axis_angle(axis, std::f32::consts::TAU * rng.next_1d())
                 * Mat4::from_scale(Vec3::splat(0.02 + 0.1 * rng.next_1d()));
             let t = Transform::new(m).expect("invertible");
             Shape::mesh(Mesh::rectangle(&t)).expect("a valid rectangle")
