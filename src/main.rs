@@ -2,10 +2,11 @@
 
 mod app;
 
+use app::SamplerArg;
 use app::frames::{FramePattern, FrameRange};
 use clap::{Parser, Subcommand, ValueEnum};
 use neumann::film::{ExrOptions, FrameInfo, OutputColor, RenderInfo};
-use neumann::render::{Progress, RenderOutput, RenderSettings, Silent, render};
+use neumann::render::{Progress, RenderOutput, RenderSettings, SamplerType, Silent, render};
 use neumann::scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -53,6 +54,10 @@ struct RenderArgs {
     /// Random seed (default: the scene's sampler.seed).
     #[arg(long)]
     seed: Option<u64>,
+    /// Sample generator (default: the scene's sampler.type): independent, or zsobol
+    /// (Owen-scrambled Sobol', lower noise at equal spp; best at power-of-two spp).
+    #[arg(long, value_enum)]
+    sampler: Option<SamplerArg>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -68,7 +73,9 @@ struct RenderArgs {
     /// Add N equal spectral bands over 360–830 nm as extra channels (OpenEXR spectral layout).
     #[arg(long, value_name = "N", default_value_t = 0)]
     spectral_bands: u32,
-    /// Write the per-pixel variance of the mean as extra channels (var.R, var.G, var.B).
+    /// Write the per-pixel variance of the mean as extra channels (var.R, var.G, var.B),
+    /// estimated from the spread of the pixel's samples: valid for the independent sampler only
+    /// (with zsobol the samples are correlated, and a warning says so).
     #[arg(long)]
     variance: bool,
     /// Exposure multiplier for the PNG preview.
@@ -255,10 +262,20 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             settings.spp
         }),
         seed: a.seed.unwrap_or(settings.seed),
+        sampler: a.sampler.map_or(settings.sampler, SamplerType::from),
         time_budget: budget,
         spectral_bands: a.spectral_bands,
         ..settings
     };
+    if a.variance && !opts.sampler.has_independent_samples() {
+        // The spread of correlated samples is not the variance of their mean (sampling::zsobol).
+        eprintln!(
+            "neumann: warning: --variance with the {} sampler: its samples are not independent, \
+             so var.* is not the variance of the pixel mean (estimate it from renders with \
+             different --seed)",
+            opts.sampler.name()
+        );
+    }
     let pool = match a.threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()

@@ -327,6 +327,8 @@ fn bad_cli_flags() {
         &["render", "good.json", "--threads", "0"],
         &["render", "good.json", "--bogus"],
         &["render", "good.json", "--channels", "cmyk"],
+        &["render", "good.json", "--sampler", "sobol"],
+        &["validate", "--sampler", "halton"],
         &["render", "good.json", "-o", "no/such/dir/x.exr"],
         &["frobnicate"],
     ] {

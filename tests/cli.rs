@@ -248,3 +248,38 @@ fn scene_canonical_prints_the_full_description() {
         "{err}"
     );
 }
+
+#[test]
+fn sampler_flag_overrides_the_scene_and_variance_warns_for_zsobol() {
+    let dir = scratch("sampler");
+    std::fs::write(dir.join("s.json"), SCENE).unwrap();
+    let render = |out: &str, extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_neumann"))
+            .args(["render", "s.json", "-q", "-o", out])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let quiet = render("i.exr", &["--variance"]);
+    assert!(quiet.is_empty(), "independent --variance: {quiet}");
+    let warned = render("z.exr", &["--sampler", "zsobol", "--variance"]);
+    let lines: Vec<&str> = warned.lines().collect();
+    assert_eq!(lines.len(), 1, "one line: {warned}");
+    assert!(
+        lines[0].contains("warning") && lines[0].contains("zsobol"),
+        "{warned}"
+    );
+    assert!(render("z2.exr", &["--sampler", "zsobol"]).is_empty());
+    // The flag changes the image, and `independent` is the scene's own sampler.
+    let (i, z) = (
+        Image::read_exr(dir.join("i.exr")).unwrap(),
+        Image::read_exr(dir.join("z.exr")).unwrap(),
+    );
+    assert_ne!(i.channel("R"), z.channel("R"));
+    render("i2.exr", &["--sampler", "independent", "--variance"]);
+    let i2 = Image::read_exr(dir.join("i2.exr")).unwrap();
+    assert_eq!(i.channel("R"), i2.channel("R"));
+}

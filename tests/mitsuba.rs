@@ -3,6 +3,7 @@
 //! the power to reject a render scaled by 1.01.
 
 mod common;
+use neumann::render::SamplerType;
 use neumann::validation as cases;
 
 #[test]
@@ -55,4 +56,28 @@ fn a_one_percent_brighter_render_fails() {
         .expect("cornell_box reference");
     let o = cases::run(case, None, 1.01).unwrap();
     assert!(!o.report.pass, "a ×1.01 render passed:\n{}", o.report);
+}
+
+/// The `zsobol` sampler against Mitsuba: its samples are correlated, so instead of one render's
+/// per-pixel variances the test takes 8 renders with different seeds (32 spp each) and the
+/// variance from their spread (`validation::run_replicates`); cornell_box and metals pass, and
+/// the same replicates 1 % brighter fail.
+#[test]
+fn zsobol_agrees_with_mitsuba_over_seeds() {
+    let (all, _) = cases::list(&common::repo()).unwrap();
+    for name in ["cornell_box", "metals"] {
+        let case = all.iter().find(|c| c.name == name).expect("reference");
+        let reps = cases::render_replicates(case, SamplerType::ZSobol, 32, 8).unwrap();
+        let o = cases::compare_replicates(&reps, 1.0).unwrap();
+        println!("{}", cases::summary_table(std::slice::from_ref(&o)));
+        assert!(
+            o.report.pass,
+            "{name}: zsobol disagrees with Mitsuba:\n{}",
+            o.report
+        );
+        if name == "cornell_box" {
+            let o = cases::compare_replicates(&reps, 1.01).unwrap();
+            assert!(!o.report.pass, "a ×1.01 zsobol mean passed:\n{}", o.report);
+        }
+    }
 }

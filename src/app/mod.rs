@@ -7,3 +7,19 @@ pub mod compare;
 pub mod frames;
 pub mod sequence;
 pub mod validate;
+
+/// `--sampler` of `render` and `validate`: the scene's `sensor.sampler.type` values.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SamplerArg {
+    Independent,
+    Zsobol,
+}
+
+impl From<SamplerArg> for neumann::render::SamplerType {
+    fn from(s: SamplerArg) -> Self {
+        match s {
+            SamplerArg::Independent => Self::Independent,
+            SamplerArg::Zsobol => Self::ZSobol,
+        }
+    }
+}

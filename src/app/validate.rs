@@ -3,6 +3,7 @@
 //! `validation/report/<scene>.png` (neumann | Mitsuba | z-map).
 
 use neumann::compare::{CompareOptions, write_comparison_png};
+use neumann::render::SamplerType;
 use neumann::validation::{self as cases, Outcome, TEST_SEED};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -15,9 +16,16 @@ pub struct ValidateArgs {
     /// Only these scenes (names without .json).
     #[arg(long)]
     pub scene: Vec<String>,
-    /// Override the test spp of every scene.
+    /// Override the test spp of every scene (with --sampler zsobol: of each replicate).
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Sampler of the test renders: independent (one render; our variance from its samples)
+    /// or zsobol (--replicates renders with different seeds; our variance from their spread).
+    #[arg(long, value_enum, default_value = "independent")]
+    pub sampler: super::SamplerArg,
+    /// Renders with different seeds per scene, for a sampler other than independent.
+    #[arg(long, default_value_t = 8)]
+    pub replicates: u32,
 }
 
 /// Validates, prints the table and writes the report; `Ok(true)` when every scene agrees (scenes
@@ -26,6 +34,9 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
     if a.spp == Some(0) {
         return Err("--spp must be >= 1".into());
     }
+    if a.replicates < 2 {
+        return Err("--replicates must be >= 2".into());
+    }
     let (cases, without) = cases::list(&a.repo)?;
     let mut outcomes = Vec::new();
     for c in cases
@@ -33,7 +44,10 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
         .filter(|c| a.scene.is_empty() || a.scene.contains(&c.name))
     {
         eprintln!("neumann: validating {} ...", c.name);
-        outcomes.push(cases::run(c, a.spp, 1.0)?);
+        outcomes.push(match SamplerType::from(a.sampler) {
+            SamplerType::Independent => cases::run(c, a.spp, 1.0)?,
+            s => cases::run_replicates(c, s, a.spp, a.replicates)?,
+        });
     }
     println!("{}", cases::summary_table(&outcomes));
     write_report(&a.repo, &outcomes, &without)?;
@@ -123,7 +137,10 @@ fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Result
             md,
             "## {}\n\nneumann {} spp in {:.1} s{reference}; verdict **{}**.\n\n![{}](report/{}.png)\n",
             o.case.name,
-            o.spp,
+            match o.replicates {
+                1 => o.spp.to_string(),
+                r => format!("{} × {r} seeds ({})", o.spp, o.sampler.name()),
+            },
             o.seconds,
             if o.report.pass { "pass" } else { "FAIL" },
             o.case.name,

@@ -10,7 +10,7 @@
 
 use crate::anim::Motion;
 use crate::geometry::{Ray, UVec2, Vec2, Vec3};
-use crate::sampling::{Sampler, warp};
+use crate::sampling::{Sampler, dims, warp};
 use serde::{Deserialize, Serialize};
 
 /// Everything a camera ray is generated from: one point of the pixel × lens × time × wavelength
@@ -133,18 +133,21 @@ impl Camera {
 
     /// The camera sample of `pixel` from the sampler's next dimensions. The one place their
     /// order is decided (as Mitsuba's sensor): film position (2D), wavelengths (1D), then the
-    /// lens (2D) for a thin lens and the time (1D) when the shutter is open; a pinhole with a
-    /// closed shutter draws neither, so a static scene pays nothing for time.
+    /// lens (2D) for a thin lens and the time (1D) when the shutter is open, each at its dimension
+    /// of [`crate::sampling::dims`]; a pinhole with a closed shutter draws neither, so a static
+    /// scene pays nothing for time.
     #[inline]
     pub fn sample(&self, pixel: UVec2, sampler: &mut impl Sampler) -> CameraSample {
         let p_film = Vec2::new(pixel.x as f32, pixel.y as f32) + sampler.next_2d();
         let u_wavelength = sampler.next_1d();
         let u_lens = if self.needs_lens_sample() {
+            sampler.start_dimension(dims::LENS);
             sampler.next_2d()
         } else {
             Vec2::ZERO
         };
         let time = if self.needs_time_sample() {
+            sampler.start_dimension(dims::TIME);
             let u = sampler.next_1d();
             self.shutter_open + u * (self.shutter_close - self.shutter_open)
         } else {

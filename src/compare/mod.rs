@@ -16,6 +16,12 @@
 //!   unknown (NaN) variance — fewer than two samples — are skipped and counted;
 //! - **relMSE** `mean((o − r)² / (r² + ε))`, reported only.
 //!
+//! For an estimator whose samples or pixels are correlated (the `zsobol` sampler),
+//! [`compare_replicates`] takes R independent renders (seeds) instead: the variances of the
+//! block means and of the image sum come from the spread over the replicates, and each block's
+//! Student t (R − 1 degrees of freedom, Welch–Satterthwaite with the reference's) is mapped to
+//! the normal z of the same tail probability, so the tests below are unchanged.
+//!
 //! A channel passes when `p(χ²) > α`, `p_max > α` and `|mean rel. diff| < tolerance` (defaults
 //! α = 0.001, 0.5 %), and every pixel of both images is finite.
 
@@ -274,9 +280,101 @@ fn z_score(d: f64, v: f64) -> f64 {
     }
 }
 
+/// z of a difference `d` with variance `v` estimated with `nu` degrees of freedom: Student's t
+/// `d/√v` mapped to the normal z of the same two-sided tail probability (so that the χ² and
+/// Bonferroni tests stay exact for a variance estimated from few replicates); [`z_score`] for
+/// ν = ∞.
+fn z_score_t(d: f64, v: f64, nu: f64) -> f64 {
+    if v.is_nan() || v <= 0.0 || nu == f64::INFINITY {
+        return z_score(d, v);
+    }
+    let t = d / v.sqrt();
+    t.signum() * stats::normal_two_sided_quantile(stats::student_t_two_sided_p(t, nu))
+}
+
+/// The variance of the mean over replicates of each one's sum over `pixels`: `s² / R`.
+fn replicate_var_of_mean(reps: &[&[f32]], pixels: &[usize]) -> f64 {
+    let r = reps.len() as f64;
+    let sums: Vec<f64> = reps
+        .iter()
+        .map(|x| pixels.iter().map(|&i| x[i] as f64).sum())
+        .collect();
+    let mean = sums.iter().sum::<f64>() / r;
+    sums.iter().map(|s| (s - mean) * (s - mean)).sum::<f64>() / ((r - 1.0) * r)
+}
+
 /// Compares `ours` against `reference` (see the module docs).
 pub fn compare(
     ours: &Estimate,
+    reference: &Estimate,
+    opts: &CompareOptions,
+) -> Result<CompareReport, CompareError> {
+    compare_impl(ours, None, reference, opts)
+}
+
+/// Compares the mean of `replicates` — R ≥ 2 independent estimates of one image, e.g. renders
+/// with different seeds of a sampler whose samples are correlated (`zsobol`) — against
+/// `reference`. The variance of our block means and image sums comes from their spread over
+/// the replicates (s²/R, R − 1 degrees of freedom), never from per-pixel variances: that holds
+/// whatever the correlation of the samples and pixels within one replicate. Each block's
+/// `t = d/√(v_ours + v_ref)` is mapped to the normal z of the same tail probability under
+/// Student's t with the Welch–Satterthwaite degrees of freedom `(R − 1)(v/v_ours)²` (the
+/// reference's variance taken as exact), so `Σ z²` is χ²(B) as in [`compare`]. The returned
+/// report's variances for ours are the per-pixel s²/R (for z-maps).
+pub fn compare_replicates(
+    replicates: &[Estimate],
+    reference: &Estimate,
+    opts: &CompareOptions,
+) -> Result<(Estimate, CompareReport), CompareError> {
+    let Some(first) = replicates.first() else {
+        return Err(CompareError::Invalid("no replicates".into()));
+    };
+    if replicates.len() < 2 {
+        return Err(CompareError::Invalid(
+            "the spread of replicates needs at least two".into(),
+        ));
+    }
+    let (w, h) = (first.width, first.height);
+    let mut channels = Vec::new();
+    for name in &opts.channels {
+        let mut reps = Vec::new();
+        for e in replicates {
+            if (e.width, e.height) != (w, h) {
+                return Err(CompareError::Invalid("replicates differ in size".into()));
+            }
+            let c = e.channel(name).ok_or_else(|| {
+                CompareError::Invalid(format!("a replicate has no channel `{name}`"))
+            })?;
+            reps.push(c.mean.as_slice());
+        }
+        let r = reps.len() as f64;
+        let (mean, variance): (Vec<f32>, Vec<f32>) = (0..w * h)
+            .map(|i| {
+                let m = reps.iter().map(|x| x[i] as f64).sum::<f64>() / r;
+                let v =
+                    reps.iter().map(|x| (x[i] as f64 - m).powi(2)).sum::<f64>() / ((r - 1.0) * r);
+                (m as f32, v as f32)
+            })
+            .unzip();
+        channels.push(EstimateChannel {
+            name: name.clone(),
+            mean,
+            variance: Some(variance),
+        });
+    }
+    let mean = Estimate {
+        width: w,
+        height: h,
+        channels,
+    };
+    let report = compare_impl(&mean, Some(replicates), reference, opts)?;
+    Ok((mean, report))
+}
+
+/// [`compare`], or with `replicates` (of which `ours` is the mean) [`compare_replicates`].
+fn compare_impl(
+    ours: &Estimate,
+    replicates: Option<&[Estimate]>,
     reference: &Estimate,
     opts: &CompareOptions,
 ) -> Result<CompareReport, CompareError> {
@@ -323,6 +421,16 @@ pub fn compare(
             c.variance.as_ref().map_or(0.0, |v| v[i] as f64 * scale)
         };
         let finite = |i: usize| o.mean[i].is_finite() && r.mean[i].is_finite();
+        // The replicates' values of this channel, when our variances come from their spread.
+        let reps: Option<Vec<&[f32]>> = replicates.map(|reps| {
+            reps.iter()
+                .map(|e| e.channel(name).map_or(&[][..], |c| c.mean.as_slice()))
+                .collect()
+        });
+        // Degrees of freedom of our variance estimates (∞: from many samples per pixel).
+        let nu_ours = reps
+            .as_ref()
+            .map_or(f64::INFINITY, |r| r.len() as f64 - 1.0);
         let nonfinite_ours = o.mean.iter().filter(|v| !v.is_finite()).count();
         let nonfinite_ref = r.mean.iter().filter(|v| !v.is_finite()).count();
 
@@ -338,6 +446,16 @@ pub fn compare(
             }
             rmse += (a - b) * (a - b) / (b * b + opts.rel_mse_epsilon);
             n += 1;
+        }
+        if let Some(reps) = &reps {
+            // The spread of the replicates' image sums (their pixels are correlated).
+            let pixels: Vec<usize> = (0..w * h).filter(|&i| finite(i)).collect();
+            svar = replicate_var_of_mean(reps, &pixels)
+                + pixels
+                    .iter()
+                    .map(|&i| var_at(r, opts.reference_var_scale, i))
+                    .filter(|v| v.is_finite())
+                    .sum::<f64>();
         }
         let mean_rel_diff = if sr != 0.0 {
             (so - sr) / sr
@@ -359,6 +477,7 @@ pub fn compare(
         for by in 0..by_n {
             for bx in 0..bx_n {
                 let (mut bo, mut br, mut vo, mut vr, mut m) = (0.0, 0.0, 0.0, 0.0, 0usize);
+                let mut pixels = Vec::new();
                 for y in by * bs..((by + 1) * bs).min(h) {
                     for x in bx * bs..((bx + 1) * bs).min(w) {
                         let i = y * w + x;
@@ -370,11 +489,21 @@ pub fn compare(
                         vo += var_at(o, opts.ours_var_scale, i);
                         vr += var_at(r, opts.reference_var_scale, i);
                         m += 1;
+                        pixels.push(i);
                     }
                 }
                 if m == 0 {
                     continue;
                 }
+                if let Some(reps) = &reps {
+                    vo = replicate_var_of_mean(reps, &pixels);
+                }
+                // Welch–Satterthwaite: the reference's variance counts as exact.
+                let nu = if vo > 0.0 {
+                    nu_ours * ((vo + vr) / vo).powi(2)
+                } else {
+                    f64::INFINITY
+                };
                 let m = m as f64;
                 let v = (vo + vr) / (m * m);
                 if v.is_nan() || v < 0.0 {
@@ -387,7 +516,7 @@ pub fn compare(
                     block_z[by * bx_n + bx] = 0.0;
                     continue;
                 }
-                let z = z_score(d, v);
+                let z = z_score_t(d, v, nu);
                 block_z[by * bx_n + bx] = z;
                 tested += 1;
                 chi2 += z * z;

@@ -377,3 +377,125 @@ fn compare_files_reads_variance_channels_or_files() {
     assert_eq!(zpx(&buf, 5, 5), [255, 255, 255]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Replicates of an image whose pixels are correlated within a replicate, as a QMC sampler's:
+/// each replicate is `truth · scale · (1 + σ_px·N + σ_blk·N_block)`, the second term shared by
+/// the 4×4 pixels of a tile (an error that per-pixel variances know nothing of).
+fn correlated_replicates(
+    seed: u64,
+    r: usize,
+    (w, h): (usize, usize),
+    (sigma_px, sigma_blk): (f64, f64),
+    scale: f64,
+) -> Vec<Estimate> {
+    let mut rng = Rng::from_u64(seed);
+    (0..r)
+        .map(|_| {
+            let tiles: Vec<f64> = (0..w.div_ceil(4) * h.div_ceil(4))
+                .map(|_| normal(&mut rng))
+                .collect();
+            let channels = ["R", "G", "B"]
+                .iter()
+                .enumerate()
+                .map(|(c, n)| EstimateChannel {
+                    name: n.to_string(),
+                    mean: (0..w * h)
+                        .map(|i| {
+                            let (x, y) = (i % w, i / w);
+                            let tile = tiles[(y / 4) * w.div_ceil(4) + x / 4];
+                            let e = sigma_px * normal(&mut rng) + sigma_blk * tile;
+                            (truth(x, y, c) * scale * (1.0 + e)) as f32
+                        })
+                        .collect(),
+                    variance: None,
+                })
+                .collect();
+            Estimate {
+                width: w,
+                height: h,
+                channels,
+            }
+        })
+        .collect()
+}
+
+/// An exact reference: the truth, with zero variance.
+fn exact(w: usize, h: usize) -> Estimate {
+    Estimate {
+        width: w,
+        height: h,
+        channels: ["R", "G", "B"]
+            .iter()
+            .enumerate()
+            .map(|(c, n)| EstimateChannel {
+                name: n.to_string(),
+                mean: (0..w * h).map(|i| truth(i % w, i / w, c) as f32).collect(),
+                variance: Some(vec![0.0; w * h]),
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn replicates_with_correlated_pixels_pass_where_per_pixel_variances_fail() {
+    let (w, h) = (64, 64);
+    let reference = exact(w, h);
+    let mut ratios = Vec::new();
+    for seed in 0..6 {
+        let reps = correlated_replicates(100 + seed, 8, (w, h), (0.01, 0.02), 1.0);
+        let (mean, rep) =
+            compare_replicates(&reps, &reference, &CompareOptions::default()).unwrap();
+        assert!(rep.pass, "seed {seed}:\n{rep}");
+        ratios.extend(rep.channels.iter().map(|c| c.chi2 / c.blocks_tested as f64));
+        // The same mean with its per-pixel variances ignores the shared error: it fails.
+        let naive = compare(&mean, &reference, &CompareOptions::default()).unwrap();
+        assert!(
+            !naive.pass,
+            "seed {seed}: per-pixel variances should miss the correlation"
+        );
+    }
+    // With the t-to-z mapping, χ²/dof averages to 1 even from R = 8 (without it, to 7/5).
+    let avg = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    assert!((avg - 1.0).abs() < 0.1, "mean χ²/dof = {avg}");
+}
+
+#[test]
+fn replicates_one_percent_too_bright_fail() {
+    let (w, h) = (64, 64);
+    let reps = correlated_replicates(7, 8, (w, h), (0.005, 0.002), 1.01);
+    let (_, rep) = compare_replicates(&reps, &exact(w, h), &CompareOptions::default()).unwrap();
+    assert!(!rep.pass, "{rep}");
+    for c in &rep.channels {
+        assert!(c.chi2_p < 1e-6, "{rep}");
+        assert!((c.mean_rel_diff - 0.01).abs() < 1e-3);
+    }
+    // One replicate has no spread.
+    assert!(compare_replicates(&reps[..1], &exact(w, h), &CompareOptions::default()).is_err());
+}
+
+#[test]
+fn replicate_block_tests_are_calibrated_with_few_replicates() {
+    // At α = 0.05 the χ² test of R = 4 replicates (3 degrees of freedom per block variance)
+    // rejects about 5 % of true images; treating t as normal would reject most of them.
+    let (w, h) = (32, 32);
+    let opts = CompareOptions {
+        alpha: 0.05,
+        max_mean_rel_diff: 1.0,
+        ..Default::default()
+    };
+    let reference = exact(w, h);
+    let trials = 200;
+    let mut rejected = 0;
+    for seed in 0..trials {
+        let reps = correlated_replicates(1000 + seed, 4, (w, h), (0.02, 0.01), 1.0);
+        let (_, rep) = compare_replicates(&reps, &reference, &opts).unwrap();
+        rejected += rep.channels.iter().filter(|c| c.chi2_p <= 0.05).count();
+    }
+    // 600 tests (correlated across channels only through nothing: independent noise): the
+    // binomial(600, 0.05) count is 30 ± 5.3.
+    assert!(
+        (12..=50).contains(&rejected),
+        "{rejected} of {} rejected",
+        3 * trials
+    );
+}

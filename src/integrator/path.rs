@@ -9,8 +9,10 @@
 //!
 //! Sample dimensions are drawn in the order [`crate::sampling`] documents: per vertex the light
 //! choice and light point (NEE, when used), the BSDF lobe and direction, then Russian roulette.
-//! They are drawn only when they apply, so a vertex consumes 3, 4, 6 or 7 dimensions; a sampler that
-//! stratifies per bounce would pad each vertex to a fixed 7.
+//! They are drawn only when they apply, so a vertex consumes 3, 4, 6 or 7 dimensions; each group
+//! starts at its fixed dimension of [`crate::sampling::dims`] (`Sampler::start_dimension`), so a
+//! sampler that stratifies per bounce (`zsobol`) sees each purpose at the same dimension in every
+//! path, and the independent sampler, which ignores the positions, draws as it always did.
 //!
 //! `strategy` selects the estimators for stability studies: `mis` (default), `bsdf` (no NEE;
 //! emission found by BSDF sampling counts fully; delta lights are then invisible), `nee` (emission
@@ -20,7 +22,7 @@ use super::{Stats, Strategy, mis_power};
 use crate::bsdf::Bxdf;
 use crate::geometry::{Frame, Ray, Vec3};
 use crate::light::Emitter;
-use crate::sampling::Sampler;
+use crate::sampling::{Sampler, dims};
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
@@ -67,6 +69,9 @@ struct PathState {
     /// The emission at the next hit was already counted (a path split at a dispersive vertex
     /// re-traces the ray that reached it).
     skip_emission: bool,
+    /// The lane of the sampler's dimension layout: 0 for the path from the camera, k + 1 for
+    /// wavelength lane k's sub-path after a dispersive split ([`dims::LANES`]).
+    lane: u32,
 }
 
 impl PathIntegrator {
@@ -77,6 +82,9 @@ impl PathIntegrator {
     /// active lane (each continues with its own IOR), rather than keeping only the hero
     /// wavelength: lane k's estimate `L_k / pdf_k` stays unbiased, and the four stratified
     /// wavelengths of the camera sample all survive, which cuts the colour noise of dispersion.
+    /// Each sub-path draws from its own lane of the sampler's dimensions, so the sub-paths'
+    /// numbers are independent (the sum of unbiased estimates is unbiased whatever their
+    /// correlation; independent numbers are what the independent sampler gives them too).
     pub fn li(
         &self,
         scene: &Scene,
@@ -100,6 +108,7 @@ impl PathIntegrator {
             prev_p: ray.o,
             prev_n: Vec3::ZERO,
             skip_emission: false,
+            lane: 0,
         };
         self.trace(scene, st, wl, sampler, stats)
     }
@@ -185,6 +194,8 @@ impl PathIntegrator {
                         pdf: SampledSpectrum::new(wl.pdf[k], 0.0, 0.0, 0.0),
                     };
                     sub.beta = SampledSpectrum::splat(st.beta[k]);
+                    debug_assert_eq!(st.lane, 0, "a path splits once: its lanes are terminated");
+                    sub.lane = k as u32 + 1;
                     l[k] += self.trace(scene, sub, &mut wl_k, sampler, stats)[0];
                 }
                 break;
@@ -193,7 +204,9 @@ impl PathIntegrator {
             let wi = frame.to_local(wo_world);
 
             // Next-event estimation.
+            let depth = st.depth;
             if use_nee && bsdf.has_smooth() {
+                sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Nee));
                 let u_light = sampler.next_1d();
                 let u = sampler.next_2d();
                 if let Some((li, pmf)) = scene.light_sampler.sample(its.p, its.ns, u_light)
@@ -229,6 +242,7 @@ impl PathIntegrator {
             }
 
             // Continue the path by sampling the BSDF.
+            sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Bsdf));
             let u1 = sampler.next_1d();
             let u2 = sampler.next_2d();
             let Some(bs) = bsdf.sample(wl, its.uv, wi, u1, u2) else {
@@ -256,6 +270,7 @@ impl PathIntegrator {
                 let active =
                     SampledSpectrum::from_fn(|i| if wl.pdf[i] > 0.0 { st.beta[i] } else { 0.0 });
                 let q = (active.max_component() * st.eta * st.eta).min(0.95);
+                sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Roulette));
                 if sampler.next_1d() >= q {
                     break;
                 }

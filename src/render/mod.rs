@@ -16,7 +16,7 @@ use crate::camera::Camera;
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
 use crate::geometry::UVec2;
 use crate::integrator::{PathIntegrator, Stats};
-use crate::sampling::{Independent, Sampler};
+use crate::sampling::{Independent, Sampler, ZSobol};
 use crate::scene::{Scene, SceneError};
 use crate::spectrum::SampledWavelengths;
 use std::path::Path;
@@ -51,17 +51,32 @@ fn render_pass(
         .map(|r| {
             let mut tile = film.tile(r.x0, r.y0, r.x1, r.y1);
             let mut stats = Stats::default();
+            let (seed, integrator) = (settings.sample_seed(), &settings.integrator);
+            let samples = (s0, s1);
             match settings.sampler {
                 SamplerType::Independent => {
-                    let mut sampler = Independent::new(settings.sample_seed(), camera.width);
-                    let integrator = &settings.integrator;
+                    let mut sampler = Independent::new(seed, camera.width);
                     render_tile(
                         scene,
                         camera,
                         integrator,
                         &mut sampler,
                         &mut tile,
-                        (s0, s1),
+                        samples,
+                        &mut stats,
+                    );
+                }
+                SamplerType::ZSobol => {
+                    // The spp of the whole render (u32::MAX when a time budget leaves it open),
+                    // not of this pass: the index layout must not change between passes.
+                    let mut sampler = ZSobol::new(seed, settings.spp, camera.width, camera.height);
+                    render_tile(
+                        scene,
+                        camera,
+                        integrator,
+                        &mut sampler,
+                        &mut tile,
+                        samples,
                         &mut stats,
                     );
                 }

@@ -4,7 +4,7 @@
 //! A scene file states both the world (`shapes`, `emitters`, `sensor` geometry) and these
 //! settings (`integrator`, `sensor.sampler`, `sensor.film.rfilter`); [`RenderSettings::from_desc`]
 //! reads the latter, with the same located errors as the scene builder, and the command line
-//! overrides them (`--spp`, `--seed`, `--spectral-bands`, `--time-budget`, `--frames`). The
+//! overrides them (`--sampler`, `--spp`, `--seed`, `--spectral-bands`, `--time-budget`, `--frames`). The
 //! `animation` block and the frame to render are here too: a frame's shutter replaces the
 //! sensor's and its seed is derived from `seed` ([`super::frame_seed`]).
 
@@ -22,6 +22,25 @@ pub enum SamplerType {
     /// Independent uniform samples (Mitsuba's `independent`).
     #[default]
     Independent,
+    /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`,
+    /// [`crate::sampling::ZSobol`]).
+    ZSobol,
+}
+
+impl SamplerType {
+    /// Its name in a scene file and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerType::Independent => "independent",
+            SamplerType::ZSobol => "zsobol",
+        }
+    }
+
+    /// Whether the samples of a pixel are independent, so that their spread estimates the
+    /// variance of the pixel mean (`--variance`, the block test of [`crate::compare`]).
+    pub fn has_independent_samples(self) -> bool {
+        self == SamplerType::Independent
+    }
 }
 
 /// Everything a render needs besides the [`crate::scene::Scene`].
@@ -139,6 +158,7 @@ impl RenderSettings {
             integrator,
             sampler: match sampler.kind {
                 SamplerKind::Independent => SamplerType::Independent,
+                SamplerKind::ZSobol => SamplerType::ZSobol,
             },
             spp: sampler.sample_count,
             seed: sampler.seed,
@@ -148,5 +168,36 @@ impl RenderSettings {
             animation,
             frame: 0,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scene_selects_the_sampler_by_name() {
+        let scene = |sampler: &str| {
+            format!(
+                r#"{{ "sensor": {{ "type": "perspective", "fov": 40, "sampler": {sampler} }},
+                   "shapes": [{{ "type": "sphere" }}] }}"#
+            )
+        };
+        let file = std::path::Path::new("s.json");
+        // The example of `sampling::zsobol`'s module doc.
+        let doc = r#"{ "type": "zsobol", "sample_count": 64, "seed": 0 }"#;
+        let desc = crate::scene::parse_str(&scene(doc), file).unwrap();
+        let s = RenderSettings::from_desc(&desc, file).unwrap();
+        assert_eq!((s.sampler, s.spp, s.seed), (SamplerType::ZSobol, 64, 0));
+        assert_eq!(s.sampler.name(), "zsobol");
+        let desc = crate::scene::parse_str(&scene("{}"), file).unwrap();
+        let s = RenderSettings::from_desc(&desc, file).unwrap();
+        assert_eq!(s.sampler, SamplerType::Independent, "the default");
+        let e = crate::scene::parse_str(&scene(r#"{ "type": "sobol" }"#), file).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("independent") && msg.contains("zsobol"),
+            "{msg}"
+        );
     }
 }

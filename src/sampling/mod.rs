@@ -3,34 +3,55 @@
 //! # The sampler interface
 //! A [`Sampler`] gives the random numbers of one camera sample, dimension after dimension:
 //! [`Sampler::start_pixel_sample`] positions it at sample `index` of a pixel, then every
-//! [`Sampler::next_1d`] / [`Sampler::next_2d`] call consumes the next dimension(s). Every sample is
-//! a pure function of (seed, pixel, sample index, dimension), so images are bit-identical at any
-//! thread count and one pixel sample can be replayed. [`Independent`] (uniform, independent
-//! numbers from a PCG32 stream per pixel sample, Mitsuba's `independent`) is the first
-//! implementation; a stratified or Owen-scrambled Sobol' sampler is another `impl Sampler`
-//! selected by [`crate::render::SamplerType`], with no change to the integrator.
+//! [`Sampler::next_1d`] / [`Sampler::next_2d`] call consumes the next dimension(s), and
+//! [`Sampler::start_dimension`] moves to a given dimension of the layout [`dims`]. Every sample
+//! is a pure function of (seed, pixel, sample index, dimension), so images are bit-identical at
+//! any thread count and one pixel sample can be replayed. The implementations, selected by
+//! [`crate::render::SamplerType`] (`sensor.sampler.type`, or `render --sampler`):
+//! - [`Independent`] (`independent`, the default): uniform, independent numbers from a PCG32
+//!   stream per pixel sample (Mitsuba's `independent`). It ignores `start_dimension`: its
+//!   dimensions follow one another whatever they are used for.
+//! - [`ZSobol`] (`zsobol`): Owen-scrambled Sobol' points in Morton order across pixels
+//!   (pbrt-v4's `ZSobolSampler`; [`zsobol`]): every 2D draw is a scrambled (0, 2)-sequence over
+//!   the samples of a pixel, so the film position, the light point and the BSDF direction of
+//!   each bounce are each stratified; the error is spread like blue noise across pixels at
+//!   power-of-two spp. Its samples are not independent: only the spread over seeds estimates
+//!   its error (`crate::validation::run_replicates`), not the per-pixel variance.
 //!
 //! # How a camera sample consumes dimensions
-//! The order is fixed by [`crate::camera::Camera::sample`] and the integrator:
-//! 1. the camera: film position (2D), wavelengths (1D), then the lens (2D, thin lens only) and the
-//!    time (1D, only when the shutter is open for a non-zero interval);
-//! 2. at each path vertex, in this order and only when they apply:
+//! The order is fixed by [`crate::camera::Camera::sample`] and the integrator, and every
+//! purpose starts at the fixed dimension [`dims`] gives it:
+//! 1. the camera ([`dims::FILM`] …): film position (2D), wavelengths (1D), then the lens (2D,
+//!    thin lens only) and the time (1D, only when the shutter is open for a non-zero interval);
+//! 2. at each path vertex ([`dims::vertex`] of its depth), in this order and only when they
+//!    apply:
 //!    - next-event estimation (the strategy uses NEE and the BSDF has a non-delta lobe): the
-//!      light choice (1D), then the point on the light (2D);
+//!      light choice (1D), then the point on the light (2D) — [`dims::Slot::Nee`];
 //!    - BSDF sampling: the lobe (1D), then the direction (2D) — always drawn at a vertex that
-//!      continues;
-//!    - Russian roulette (from `rr_depth` on): 1D.
-//! 3. At a dispersive vertex the path splits into one path per active wavelength lane; the lanes'
-//!    sub-paths consume the following dimensions one after the other, lane 0 first.
+//!      continues — [`dims::Slot::Bsdf`];
+//!    - Russian roulette (from `rr_depth` on): 1D — [`dims::Slot::Roulette`].
+//! 3. At a dispersive vertex the path splits into one path per active wavelength lane; lane k's
+//!    sub-path takes its vertices' dimensions from its own lane `k + 1` of the layout (the
+//!    unsplit path is lane 0), so the sub-paths never share a number.
 //!
-//! Dimensions are therefore drawn conditionally: the same dimension index can serve different
-//! purposes in different paths. That is harmless for independent samples; a low-discrepancy
-//! sampler meant to stratify per bounce must give each bounce a fixed budget of dimensions
-//! (e.g. pbrt-v4's fixed `Get1D`/`Get2D` order padded with unused draws) — see the note in
-//! `integrator/path.rs`.
+//! Draws are conditional (a vertex without NEE draws 3 or 4 numbers, one with it 6 or 7), so for
+//! [`Independent`] the same dimension index can serve different purposes in different paths;
+//! that is harmless for independent numbers, and its stream — every image rendered with it — is
+//! as it was before the layout existed. A sampler that stratifies across samples needs each
+//! purpose at the same dimension in every sample: `start_dimension` gives it that, leaving the
+//! dimensions of a skipped purpose unused (pbrt-v4's fixed `Get1D`/`Get2D` order, padded).
+//!
+//! Unbiasedness does not depend on it: with independent random scrambles per dimension, the
+//! numbers of one camera sample are independent and uniform whichever dimensions are drawn, as
+//! long as no dimension is drawn twice — which the layout guarantees (a vertex draws at most
+//! [`dims::VERTEX`] numbers, and lanes are disjoint).
 
+pub mod sobol;
 pub mod stats;
 pub mod warp;
+pub mod zsobol;
+
+pub use zsobol::ZSobol;
 
 #[cfg(test)]
 pub mod chi2;
@@ -47,6 +68,59 @@ pub trait Sampler: Send {
     fn next_1d(&mut self) -> f32;
     /// The next two dimensions.
     fn next_2d(&mut self) -> Vec2;
+    /// Continue at dimension `dim` of the current sample (a position of [`dims`]). Samplers whose
+    /// dimensions are independent of one another ignore it (the default).
+    #[inline]
+    fn start_dimension(&mut self, dim: u32) {
+        let _ = dim;
+    }
+}
+
+/// Where each purpose's draws start in a camera sample (see the module doc): the camera's
+/// dimensions first, then [`VERTEX`] per path vertex, for each of [`LANES`] lanes (the unsplit
+/// path and the four single-wavelength sub-paths of a dispersive split).
+pub mod dims {
+    /// Film position (2D).
+    pub const FILM: u32 = 0;
+    /// The wavelengths' number (1D).
+    pub const WAVELENGTH: u32 = 2;
+    /// Point on the lens (2D, thin lens only).
+    pub const LENS: u32 = 3;
+    /// Time in the shutter interval (1D, open shutter only).
+    pub const TIME: u32 = 5;
+    /// Dimensions of the camera.
+    pub const CAMERA: u32 = 6;
+    /// Dimensions of one path vertex: NEE 1 + 2, BSDF 1 + 2, Russian roulette 1.
+    pub const VERTEX: u32 = 7;
+    /// Lane 0 (the path as traced from the camera) and lanes 1…4 (the sub-path of wavelength
+    /// lane k = 0…3 after a dispersive split).
+    pub const LANES: u32 = 5;
+
+    /// The draws of a path vertex, at their offsets in its [`VERTEX`] dimensions.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Slot {
+        /// Light choice (1D), point on the light (2D).
+        Nee = 0,
+        /// Lobe (1D), direction (2D).
+        Bsdf = 3,
+        /// Russian roulette (1D).
+        Roulette = 6,
+    }
+
+    /// The first dimension of `slot` at the vertex reached after `depth` segments, in `lane`.
+    /// Wraps (harmlessly: dimensions are only hashed) past ~10^8 bounces.
+    #[inline]
+    pub fn vertex(depth: u32, lane: u32, slot: Slot) -> u32 {
+        debug_assert!(lane < LANES);
+        CAMERA
+            .wrapping_add(
+                depth
+                    .wrapping_mul(LANES)
+                    .wrapping_add(lane)
+                    .wrapping_mul(VERTEX),
+            )
+            .wrapping_add(slot as u32)
+    }
 }
 
 /// SplitMix64 finaliser (a bijection of u64), to decorrelate nearby (pixel, index) pairs before
@@ -132,5 +206,38 @@ impl Sampler for Independent {
     #[inline]
     fn next_2d(&mut self) -> Vec2 {
         self.rng.next_2d()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dims::{self, Slot};
+
+    #[test]
+    fn the_dimension_layout_never_reuses_a_dimension() {
+        // Every (depth, lane) vertex's draws — NEE 3, BSDF 3, roulette 1 — and the camera's 6
+        // occupy disjoint dimensions.
+        let mut used = std::collections::BTreeMap::new();
+        for d in 0..dims::CAMERA {
+            used.insert(d, "camera".to_string());
+        }
+        for depth in 0..64 {
+            for lane in 0..dims::LANES {
+                for (slot, n) in [(Slot::Nee, 3), (Slot::Bsdf, 3), (Slot::Roulette, 1)] {
+                    let first = dims::vertex(depth, lane, slot);
+                    for d in first..first + n {
+                        let who = format!("{depth}/{lane}/{slot:?}");
+                        if let Some(prev) = used.insert(d, who.clone()) {
+                            panic!("dimension {d}: {prev} and {who}");
+                        }
+                    }
+                }
+            }
+        }
+        // And nothing is left unused between them: the layout is dense.
+        let n = used.len() as u32;
+        assert_eq!(*used.keys().last().unwrap(), n - 1);
+        assert_eq!(dims::LENS + 2, dims::TIME);
+        assert_eq!(dims::TIME + 1, dims::CAMERA);
     }
 }

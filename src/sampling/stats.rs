@@ -1,5 +1,6 @@
 //! The few special functions the statistical tests need (the image comparison, the χ² harness), in `f64`: ln Γ, the regularised upper
-//! incomplete gamma function Q(a, x), the χ² survival function and erfc.
+//! incomplete gamma function Q(a, x), the χ² survival function and erfc; the regularised
+//! incomplete beta function I_x(a, b) for Student's t, and the normal quantile.
 //!
 //! Q follows the classic split (Numerical Recipes §6.2): the power series of P(a, x) for
 //! x < a + 1 (then Q = 1 − P, which is not small there), and Legendre's continued fraction for
@@ -127,6 +128,89 @@ pub fn normal_two_sided_p(z: f64) -> f64 {
     erfc(z.abs() * std::f64::consts::FRAC_1_SQRT_2)
 }
 
+/// The regularised incomplete beta function `I_x(a, b)`, a, b > 0, 0 ≤ x ≤ 1: the continued
+/// fraction of DLMF 8.17.22 by the modified Lentz method, on the side where it converges fast
+/// (x < (a + 1)/(a + b + 2), else through `I_x(a, b) = 1 − I_{1−x}(b, a)`).
+pub fn beta_inc(a: f64, b: f64, x: f64) -> f64 {
+    if x.is_nan() || !(a > 0.0 && b > 0.0) || !(0.0..=1.0).contains(&x) {
+        return f64::NAN;
+    }
+    if x == 0.0 || x == 1.0 {
+        return x;
+    }
+    if x > (a + 1.0) / (a + b + 2.0) {
+        return 1.0 - beta_inc(b, a, 1.0 - x);
+    }
+    const TINY: f64 = 1e-300;
+    let ln_front = a * x.ln() + b * (1.0 - x).ln() - (ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b));
+    // 1 / (1 + d_1 / (1 + d_2 / (1 + …))), d_{2m+1} = −(a+m)(a+b+m)x / ((a+2m)(a+2m+1)),
+    // d_{2m} = m(b−m)x / ((a+2m−1)(a+2m)).
+    let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..MAX_ITER {
+        let m = m as f64;
+        for num in [
+            m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)),
+            -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
+        ] {
+            d = 1.0 + num * d;
+            if d.abs() < TINY {
+                d = TINY;
+            }
+            c = 1.0 + num / c;
+            if c.abs() < TINY {
+                c = TINY;
+            }
+            d = 1.0 / d;
+            h *= d * c;
+        }
+        if (d * c - 1.0).abs() < EPS {
+            break;
+        }
+    }
+    ln_front.exp() * h / a
+}
+
+/// Two-sided tail probability of Student's t with `nu` degrees of freedom, P(|T_ν| > |t|) =
+/// `I_{ν/(ν+t²)}(ν/2, 1/2)`; the normal's for ν = ∞.
+pub fn student_t_two_sided_p(t: f64, nu: f64) -> f64 {
+    if nu == f64::INFINITY {
+        return normal_two_sided_p(t);
+    }
+    if t.is_infinite() {
+        return 0.0;
+    }
+    beta_inc(0.5 * nu, 0.5, nu / (nu + t * t))
+}
+
+/// The |z| with two-sided normal tail probability `p` (the inverse of [`normal_two_sided_p`]),
+/// by bisection on erfc: exact to ~1e-12 for p down to 1e-300; ∞ for p = 0.
+pub fn normal_two_sided_quantile(p: f64) -> f64 {
+    if p.is_nan() || !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p == 0.0 {
+        return f64::INFINITY;
+    }
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if normal_two_sided_p(mid) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-13 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,6 +269,57 @@ mod tests {
             let expect = m.exp() * terms.iter().map(|t| (t - m).exp()).sum::<f64>();
             let got = gamma_q(n as f64, x);
             assert!(rel(got, expect) < 1e-9, "n={n} x={x}: {got} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn student_t_and_normal_quantiles_match_tables() {
+        // t_{0.975}(10) = 2.228138851986274, t_{0.9995}(15) = 4.072765195859651.
+        assert!(rel(student_t_two_sided_p(2.228_138_851_986_274, 10.0), 0.05) < 1e-9);
+        assert!(rel(student_t_two_sided_p(-4.072_765_195_859_651, 15.0), 0.001) < 1e-8);
+        // ν = 1 is Cauchy, ν = 2 has a closed form.
+        for t in [0.1f64, 1.0, 3.0, 30.0, 1e4] {
+            // 1 − (2/π) atan t and 1 − t/√(t² + 2), in forms without cancellation.
+            let cauchy = 2.0 / PI * (1.0 / t).atan();
+            assert!(rel(student_t_two_sided_p(t, 1.0), cauchy) < 1e-10, "t={t}");
+            let r = (t * t + 2.0).sqrt();
+            let two = 2.0 / (r * (r + t));
+            assert!(rel(student_t_two_sided_p(t, 2.0), two) < 1e-9, "t={t}");
+        }
+        // ν = 3: 1 − (2/π)(atan(x) + x/(1 + x²)), x = t/√3 (written as its complement).
+        for t in [0.5f64, 2.0, 5.0, 20.0, 300.0] {
+            let x = t / 3f64.sqrt();
+            let three = 2.0 / PI * ((1.0 / x).atan() - x / (1.0 + x * x));
+            assert!(rel(student_t_two_sided_p(t, 3.0), three) < 1e-8, "t={t}");
+        }
+        // t_{0.9995}(7) = 5.407882520, far in the tail of few degrees of freedom.
+        assert!(rel(student_t_two_sided_p(5.407_882_520, 7.0), 0.001) < 1e-7);
+        // Large ν tends to the normal.
+        let z = 3.0;
+        assert!(rel(student_t_two_sided_p(z, 1e7), normal_two_sided_p(z)) < 1e-5);
+        assert_eq!(student_t_two_sided_p(0.0, 5.0), 1.0);
+        // The quantile inverts the normal tail, far out too.
+        for z in [0.0f64, 0.5, 1.959_963_984_540_054, 4.0, 10.0, 30.0] {
+            let p = normal_two_sided_p(z);
+            assert!(
+                (normal_two_sided_quantile(p) - z).abs() < 1e-9 * z.max(1.0),
+                "z={z}"
+            );
+        }
+        assert_eq!(normal_two_sided_quantile(0.0), f64::INFINITY);
+        // I_x(a, b) against the binomial sum: I_x(k, n−k+1) = P(Bin(n, x) ≥ k).
+        let (n, x) = (12u32, 0.3f64);
+        for k in 1..=n {
+            let mut sum = 0.0;
+            for j in k..=n {
+                let c = (ln_gamma(n as f64 + 1.0)
+                    - ln_gamma(j as f64 + 1.0)
+                    - ln_gamma((n - j) as f64 + 1.0))
+                .exp();
+                sum += c * x.powi(j as i32) * (1.0 - x).powi((n - j) as i32);
+            }
+            let got = beta_inc(k as f64, (n - k + 1) as f64, x);
+            assert!(rel(got, sum) < 1e-10, "k={k}: {got} vs {sum}");
         }
     }
 

@@ -5,10 +5,16 @@
 //!
 //! The spp of neumann's test render per scene is in `validation/test_spp.json`
 //! (`{"scene": spp}`, default [`DEFAULT_TEST_SPP`]); our variance of the mean comes from the
-//! per-pixel second moment of the box-filtered samples.
+//! per-pixel second moment of the box-filtered samples. That needs independent samples, so
+//! [`run`] renders with the `independent` sampler whatever the scene states.
+//!
+//! A sampler whose samples are correlated (`zsobol`) is validated by [`run_replicates`]: R
+//! renders with different seeds (independent randomisations), their mean compared with the
+//! reference by [`crate::compare::compare_replicates`], whose variances come from the spread
+//! over the seeds.
 
 use crate::compare::{CompareOptions, CompareReport, Estimate, load_estimate};
-use crate::render::{RenderSettings, Silent, render};
+use crate::render::{RenderSettings, SamplerType, Silent, render};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -135,18 +141,25 @@ pub fn list(repo: &Path) -> Result<(Vec<Case>, Vec<String>), String> {
 /// The outcome of one case.
 pub struct Outcome {
     pub case: Case,
+    /// Samples per pixel of each render.
     pub spp: u32,
+    pub sampler: SamplerType,
+    /// Renders averaged (1: one render, its variance from its samples; R > 1: R seeds, the
+    /// variance from their spread).
+    pub replicates: u32,
     pub seconds: f64,
     pub report: CompareReport,
     pub ours: Estimate,
     pub reference: Estimate,
 }
 
-/// Render `case` with neumann at `spp` (default: the case's) and compare with its reference.
-/// `scale` multiplies our image (1 for the real test; ≠ 1 to show the test's power).
-pub fn run(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String> {
+/// The scene of `case` and its settings for a test render at `spp` with `sampler`.
+fn load(
+    case: &Case,
+    spp: u32,
+    sampler: SamplerType,
+) -> Result<(crate::scene::Scene, RenderSettings), String> {
     let (sc, settings) = crate::render::load_file(&case.scene).map_err(|e| e.to_string())?;
-    let spp = spp.unwrap_or(case.test_spp);
     // An animated scene is rendered at the reference's frame (its shutter, its frame seed).
     let frame = case.reference_meta.as_ref().and_then(|m| m.frame);
     if frame.is_some() && settings.animation.is_none() {
@@ -158,32 +171,130 @@ pub fn run(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String>
     let settings = RenderSettings {
         spp,
         seed: TEST_SEED,
+        sampler,
         frame: frame.unwrap_or(settings.frame),
         ..settings
     };
-    let out = render(&sc, &settings, &Silent);
-    let mut ours = Estimate::from_film(&out.film);
+    Ok((sc, settings))
+}
+
+/// Multiplies an estimate's means by `scale` (and its variances by `scale²`).
+fn scaled(mut e: Estimate, scale: f32) -> Estimate {
     if scale != 1.0 {
-        for c in &mut ours.channels {
+        for c in &mut e.channels {
             c.mean.iter_mut().for_each(|v| *v *= scale);
             if let Some(var) = &mut c.variance {
                 var.iter_mut().for_each(|v| *v *= scale * scale);
             }
         }
     }
+    e
+}
+
+fn reference(case: &Case) -> Result<Estimate, String> {
     let opts = CompareOptions::default();
-    let reference = load_estimate(&case.reference, Some(&case.reference_var), &opts.channels)
-        .map_err(|e| e.to_string())?;
-    let report = crate::compare::compare(&ours, &reference, &opts)
+    load_estimate(&case.reference, Some(&case.reference_var), &opts.channels)
+        .map_err(|e| e.to_string())
+}
+
+/// Render `case` with neumann at `spp` (default: the case's) and compare with its reference.
+/// `scale` multiplies our image (1 for the real test; ≠ 1 to show the test's power). The
+/// sampler is `independent` whatever the scene says: the block test takes our variance from the
+/// spread of each pixel's samples, which must be independent.
+pub fn run(case: &Case, spp: Option<u32>, scale: f32) -> Result<Outcome, String> {
+    let spp = spp.unwrap_or(case.test_spp);
+    let (sc, settings) = load(case, spp, SamplerType::Independent)?;
+    let out = render(&sc, &settings, &Silent);
+    let ours = scaled(Estimate::from_film(&out.film), scale);
+    let reference = reference(case)?;
+    let report = crate::compare::compare(&ours, &reference, &CompareOptions::default())
         .map_err(|e| format!("{}: {e}", case.name))?;
     Ok(Outcome {
         case: case.clone(),
         spp,
+        sampler: SamplerType::Independent,
+        replicates: 1,
         seconds: out.seconds,
         report,
         ours,
         reference,
     })
+}
+
+/// R renders of `case` with `sampler` at `spp`, seeds `TEST_SEED + 1 …`: independent
+/// randomisations of one estimator.
+pub struct Replicates {
+    pub case: Case,
+    pub spp: u32,
+    pub sampler: SamplerType,
+    pub estimates: Vec<Estimate>,
+    pub seconds: f64,
+}
+
+/// Render the replicates of [`Replicates`] (`replicates` ≥ 2).
+pub fn render_replicates(
+    case: &Case,
+    sampler: SamplerType,
+    spp: u32,
+    replicates: u32,
+) -> Result<Replicates, String> {
+    if replicates < 2 {
+        return Err("the spread over seeds needs at least 2 replicates".into());
+    }
+    let (sc, settings) = load(case, spp, sampler)?;
+    let (mut estimates, mut seconds) = (Vec::new(), 0.0);
+    for r in 0..replicates {
+        let settings = RenderSettings {
+            seed: TEST_SEED + 1 + r as u64,
+            ..settings.clone()
+        };
+        let out = render(&sc, &settings, &Silent);
+        seconds += out.seconds;
+        estimates.push(Estimate::from_film(&out.film));
+    }
+    Ok(Replicates {
+        case: case.clone(),
+        spp,
+        sampler,
+        estimates,
+        seconds,
+    })
+}
+
+/// Compare the mean of `reps` (each scaled by `scale`) with the case's reference, the variance of
+/// ours from the spread over the seeds ([`crate::compare::compare_replicates`]).
+pub fn compare_replicates(reps: &Replicates, scale: f32) -> Result<Outcome, String> {
+    let estimates: Vec<Estimate> = reps
+        .estimates
+        .iter()
+        .map(|e| scaled(e.clone(), scale))
+        .collect();
+    let reference = reference(&reps.case)?;
+    let (ours, report) =
+        crate::compare::compare_replicates(&estimates, &reference, &CompareOptions::default())
+            .map_err(|e| format!("{}: {e}", reps.case.name))?;
+    Ok(Outcome {
+        case: reps.case.clone(),
+        spp: reps.spp,
+        sampler: reps.sampler,
+        replicates: reps.estimates.len() as u32,
+        seconds: reps.seconds,
+        report,
+        ours,
+        reference,
+    })
+}
+
+/// [`render_replicates`] then [`compare_replicates`]: the validation of a sampler whose
+/// samples are correlated, at `spp` (default: the case's) per render.
+pub fn run_replicates(
+    case: &Case,
+    sampler: SamplerType,
+    spp: Option<u32>,
+    replicates: u32,
+) -> Result<Outcome, String> {
+    let reps = render_replicates(case, sampler, spp.unwrap_or(case.test_spp), replicates)?;
+    compare_replicates(&reps, 1.0)
 }
 
 /// One table row per channel: scene, channel, mean rel diff, χ²/B, p, worst block.
@@ -196,11 +307,15 @@ pub fn summary_table(outcomes: &[Outcome]) -> String {
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for o in outcomes {
         for c in &o.report.channels {
+            let spp = match o.replicates {
+                1 => o.spp.to_string(),
+                r => format!("{} × {r} seeds ({})", o.spp, o.sampler.name()),
+            };
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {:+.3}% ± {:.3}% | {:.3} | {:.3} | {:.2} ({}, {}) | {:.3} | {} |",
                 o.case.name,
-                o.spp,
+                spp,
                 c.name,
                 100.0 * c.mean_rel_diff,
                 100.0 * c.mean_rel_diff_se,

@@ -394,7 +394,10 @@ class Converter:
         if v["seed"] >= 2**32:
             raise ConvertError(f"{path}.seed", "Mitsuba's sampler seed is 32-bit")
         # The reference renders override sample_count and seed per pass (mi.render(spp, seed)).
-        return {"type": v["type"], "sample_count": v["sample_count"], "seed": v["seed"]}
+        # Mitsuba has no `zsobol`: a sampler never changes the expected image, and a reference's
+        # variance wants independent samples anyway, so it renders with `independent`.
+        kind = "independent" if v["type"] == "zsobol" else v["type"]
+        return {"type": kind, "sample_count": v["sample_count"], "seed": v["seed"]}
 
     # --------------------------------------------------------------------------------------------
     # transforms

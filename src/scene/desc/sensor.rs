@@ -125,9 +125,13 @@ impl Default for SamplerDesc {
     }
 }
 
+/// `sensor.sampler.type` (see [`crate::sampling`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SamplerKind {
+    /// Independent uniform numbers (Mitsuba's `independent`).
     #[default]
     Independent,
+    /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`).
+    ZSobol,
 }
