@@ -77,8 +77,9 @@ pub trait Sampler: Send {
 }
 
 /// Where each purpose's draws start in a camera sample (see the module doc): the camera's
-/// dimensions first, then [`VERTEX`] per path vertex, for each of [`LANES`] lanes (the unsplit
-/// path and the four single-wavelength sub-paths of a dispersive split).
+/// dimensions first, then [`VERTEX`](dims::VERTEX) per path vertex, for each of
+/// [`LANES`](dims::LANES) lanes (the unsplit path and the four single-wavelength sub-paths of a
+/// dispersive split).
 pub mod dims {
     /// Film position (2D).
     pub const FILM: u32 = 0;
