@@ -295,7 +295,7 @@ fn sampler_flag_overrides_the_scene_and_variance_warns_for_zsobol() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
-    let quiet = render("i.exr", &["--variance"]);
+    let quiet = render("i.exr", &["--sampler", "independent", "--variance"]);
     assert!(quiet.is_empty(), "independent --variance: {quiet}");
     let warned = render("z.exr", &["--sampler", "zsobol", "--variance"]);
     let lines: Vec<&str> = warned.lines().collect();
@@ -305,13 +305,13 @@ fn sampler_flag_overrides_the_scene_and_variance_warns_for_zsobol() {
         "{warned}"
     );
     assert!(render("z2.exr", &["--sampler", "zsobol"]).is_empty());
-    // The flag changes the image, and `independent` is the scene's own sampler.
+    // The flag changes the image, and `zsobol` is the sampler of a scene that names none.
     let (i, z) = (
         Image::read_exr(dir.join("i.exr")).unwrap(),
         Image::read_exr(dir.join("z.exr")).unwrap(),
     );
     assert_ne!(i.channel("R"), z.channel("R"));
-    render("i2.exr", &["--sampler", "independent", "--variance"]);
-    let i2 = Image::read_exr(dir.join("i2.exr")).unwrap();
-    assert_eq!(i.channel("R"), i2.channel("R"));
+    render("d.exr", &[]);
+    let d = Image::read_exr(dir.join("d.exr")).unwrap();
+    assert_eq!(z.channel("R"), d.channel("R"));
 }

@@ -64,6 +64,9 @@ pub struct RenderSettings {
     pub frame: u32,
 }
 
+/// The library's neutral settings for programs and tests that build a render by hand, with the
+/// `independent` sampler (whose per-pixel spread is the variance of the mean, as the statistical
+/// tests need); a scene file without `sensor.sampler.type` gets `zsobol`.
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
@@ -192,7 +195,7 @@ mod tests {
         assert_eq!(s.sampler.name(), "zsobol");
         let desc = crate::scene::parse_str(&scene("{}"), file).unwrap();
         let s = RenderSettings::from_desc(&desc, file).unwrap();
-        assert_eq!(s.sampler, SamplerType::Independent, "the default");
+        assert_eq!(s.sampler, SamplerType::ZSobol, "a scene's default");
         let e = crate::scene::parse_str(&scene(r#"{ "type": "sobol" }"#), file).unwrap_err();
         let msg = e.to_string();
         assert!(

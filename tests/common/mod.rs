@@ -36,11 +36,15 @@ pub fn load_json(json: &str) -> Job {
     Job { scene, settings }
 }
 
-/// Render `job` at `spp` samples per pixel with `seed` (its other settings as the scene states).
+/// Render `job` at `spp` samples per pixel with `seed` and the `independent` sampler (its other
+/// settings as the scene states): the tests' z-tests use the film's per-pixel variance, which is
+/// the variance of the mean only for independent samples (a scene without a sampler type gets
+/// `zsobol`; tests/zsobol.rs tests that one over seeds).
 pub fn render_spp(job: &Job, spp: u32, seed: u64) -> RenderOutput {
     let settings = RenderSettings {
         spp,
         seed,
+        sampler: neumann::render::SamplerType::Independent,
         ..job.settings.clone()
     };
     render::render(&job.scene, &settings, &Silent)

@@ -118,7 +118,7 @@ pub struct SamplerDesc {
 impl Default for SamplerDesc {
     fn default() -> Self {
         Self {
-            kind: SamplerKind::Independent,
+            kind: SamplerKind::ZSobol,
             sample_count: 4,
             seed: 0,
         }
@@ -130,8 +130,8 @@ impl Default for SamplerDesc {
 #[serde(rename_all = "lowercase")]
 pub enum SamplerKind {
     /// Independent uniform numbers (Mitsuba's `independent`).
-    #[default]
     Independent,
-    /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`).
+    /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`, and its default).
+    #[default]
     ZSobol,
 }
