@@ -238,6 +238,13 @@ def chart_mesh(path: Path, mesh: list[dict]):
     plt.close(fig)
 
 
+
+def render_row(m: dict, first: str) -> str:
+    """A row of the pixels or spp table: `first`, paths, times and rates (ends with "|")."""
+    return (f"| {first} | {m['width'] * m['height'] * m['spp']:,} | {m['wall_s']:.3f} | "
+            f"{m['render_s']:.3f} | {m['render_s_min']:.3f} | {m['m_paths_per_s']:.2f} | "
+            f"{m['m_rays_per_s']:.2f} |")
+
 def write_md(out: Path, pix, spp, mesh, a, started: str, loads: list[tuple]):
     load = "; ".join(f"{w} {l[0]:.2f}, {l[1]:.2f}, {l[2]:.2f}" for w, l in loads)
     runs = f"{a.repeats} runs" if a.repeats != 1 else "1 run"
@@ -255,9 +262,7 @@ def write_md(out: Path, pix, spp, mesh, a, started: str, loads: list[tuple]):
                   "| pixels | paths | wall s | render s | render s, min | M paths/s | M rays/s | peak RSS MiB |",
                   "|---|---|---|---|---|---|---|---|"]
         for m in pix:
-            lines.append(f"| {m['width']}×{m['height']} | {m['width'] * m['height'] * m['spp']:,} | "
-                         f"{m['wall_s']:.3f} | {m['render_s']:.3f} | {m['render_s_min']:.3f} | "
-                         f"{m['m_paths_per_s']:.2f} | {m['m_rays_per_s']:.2f} | {m['peak_rss_mib']:.0f} |")
+            lines.append(render_row(m, f"{m['width']}×{m['height']}") + f" {m['peak_rss_mib']:.0f} |")
         lines.append("")
     if spp:
         lines += [f"**Samples per pixel** (cornell_box, {spp[0]['width']}²). Fitted exponent from {FIT_FROM / 1e6:g} M "
@@ -265,9 +270,7 @@ def write_md(out: Path, pix, spp, mesh, a, started: str, loads: list[tuple]):
                   "| spp | paths | wall s | render s | render s, min | M paths/s | M rays/s |",
                   "|---|---|---|---|---|---|---|"]
         for m in spp:
-            lines.append(f"| {m['spp']} | {m['width'] * m['height'] * m['spp']:,} | {m['wall_s']:.3f} | "
-                         f"{m['render_s']:.3f} | {m['render_s_min']:.3f} | {m['m_paths_per_s']:.2f} | "
-                         f"{m['m_rays_per_s']:.2f} |")
+            lines.append(render_row(m, str(m["spp"])))
         lines.append("")
     if mesh:
         lines += ["![build time, memory and trace rate against triangles](scaling_mesh.png)", "",

@@ -723,9 +723,20 @@ mod tests {
         let s =
             LightSampler::with_infinite(LightSamplerKind::BvhAdaptive, &powers, &bounds, &infinite);
         let (p, n) = (Vec3::new(-1.5, 2.0, 0.3), Vec3::new(0.8, 0.0, 0.6));
-        chi2::assert_chi2(
+        assert_picks_follow_pmf(
             "light BVH sampler, adaptive infinite share",
-            &chi2::Discrete { n: bounds.len() },
+            &s,
+            bounds.len(),
+            p,
+            n,
+        );
+    }
+
+    /// χ² of the lights that `s` picks at `p`, `n` against its pmf there.
+    fn assert_picks_follow_pmf(name: &str, s: &LightSampler, lights: usize, p: Vec3, n: Vec3) {
+        chi2::assert_chi2(
+            name,
+            &chi2::Discrete { n: lights },
             &chi2::Chi2Config::default(),
             |rng| s.sample(p, n, rng.next_1d()).map(|(i, _)| i),
             |i| s.pmf(p, n, i),
@@ -738,13 +749,7 @@ mod tests {
         let (powers, bounds) = mixed();
         let s = LightSampler::new(LightSamplerKind::Bvh, &powers, &bounds);
         let (p, n) = (Vec3::new(0.5, -0.2, 0.1), Vec3::new(0.0, 0.6, 0.8));
-        chi2::assert_chi2(
-            "light BVH sampler",
-            &chi2::Discrete { n: bounds.len() },
-            &chi2::Chi2Config::default(),
-            |rng| s.sample(p, n, rng.next_1d()).map(|(i, _)| i),
-            |i| s.pmf(p, n, i),
-        );
+        assert_picks_follow_pmf("light BVH sampler", &s, bounds.len(), p, n);
     }
 
     /// Of two equal point lights, the nearer one is chosen more often, by about the ratio of
