@@ -28,8 +28,10 @@ motion blur (their references are sums over bands / time averages of static rend
 Outputs in --out (default validation/bench): `<scene>.csv`, `<scene>.png` (relMSE against
 seconds and against spp, log–log, with the 1/spp slope and the reference floor), and README.md
 (per scene: time to reach relMSE 1e-2 and 1e-3 per renderer/sampler, by log–log interpolation,
-the efficiency ratio neumann ÷ Mitsuba, machine, date, commit; then the section `scaling.md` that
-tools/scaling.py wrote in --out, when there is one).
+the efficiency ratio neumann ÷ Mitsuba, machine, date, commit; the hand-written `optimisations.md`
+in --out, when there is one (each optimisation's interleaved A/B ratio, and what each capability
+costs the scenes that do not use it); then the section `scaling.md` that tools/scaling.py wrote in
+--out, when there is one).
 """
 from __future__ import annotations
 
@@ -206,6 +208,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenes", nargs="*", help="scene names (default: every scene with a reference)")
     ap.add_argument("--ladder", default="16,64,256,1024", help="spp ladder (comma-separated)")
+    ap.add_argument("--ladder-alone", default=None,
+                    help="spp ladder of the scenes charted for neumann alone (default: --ladder)")
     ap.add_argument("--repeats", type=int, default=2, help="renders per point")
     ap.add_argument("--samplers", default=",".join(SAMPLERS), help="Mitsuba samplers")
     ap.add_argument("--neumann-samplers", default=",".join(NEUMANN_SAMPLERS),
@@ -221,6 +225,7 @@ def main(argv=None) -> int:
         a.samplers = "independent,multijitter"
         a.out = Path(tempfile.mkdtemp(prefix="neumann_bench_quick_"))
     ladder = [int(x) for x in a.ladder.split(",")]
+    ladder_alone = [int(x) for x in (a.ladder_alone or a.ladder).split(",")]
     samplers = [s for s in a.samplers.split(",") if s]
     n_samplers = [s for s in a.neumann_samplers.split(",") if s]
     if not Path(a.neumann).exists():
@@ -260,7 +265,7 @@ def main(argv=None) -> int:
                 _, t_first = bench.mitsuba_render(sc, ladder[0], 0)
                 jit[s] = t_load + t_first
                 msc[s] = sc
-        for spp in ladder:
+        for spp in (ladder_alone if neumann_only else ladder):
             for rep in range(a.repeats):
                 out_args = []
                 if frame is not None:
@@ -303,7 +308,7 @@ def main(argv=None) -> int:
             if x2 or x3:
                 entry.setdefault("extrapolated", set()).add(k)
         summary.append(entry)
-    write_readme(a.out, summary, ladder, a.repeats)
+    write_readme(a.out, summary, ladder, ladder_alone, a.repeats)
     print(f"bench: wrote {a.out}")
     return 0
 
@@ -344,10 +349,12 @@ def overview(summary: list) -> list[str]:
     return lines + [""]
 
 
-def write_readme(out: Path, summary: list, ladder, repeats):
+def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
     lines = ["# Speed against accuracy: neumann and Mitsuba 3.9.1", "",
              f"Written by `tools/bench.py` on {datetime.date.today()}, commit {git_commit()}, "
-             f"on {machine()}. Ladder {ladder} spp, {repeats} renders per point, renderers "
+             f"on {machine()}. Ladder {ladder} spp"
+             + ("" if ladder_alone == ladder else f" ({ladder_alone} for the scenes neumann renders alone)")
+             + f", {repeats} renders per point, renderers "
              "interleaved point by point. neumann is timed as a whole process; Mitsuba "
              "(`llvm_ad_spectral`) in-process with its JIT excluded (timed below), launches under "
              "16 M paths timed on a larger launch and scaled. relMSE against the committed "
@@ -355,6 +362,11 @@ def write_readme(out: Path, summary: list, ladder, repeats):
              "interpolation of the mean curve; ratio = neumann's time ÷ Mitsuba's (below 1: "
              "neumann ahead). See the script's docstring for every rule.", "",
              "## Overview", ""] + overview(summary)
+    # Hand-written sections kept beside the generated ones: the optimisations with their
+    # measured A/B ratios, and what each capability costs the scenes that do not use it.
+    notes = out / "optimisations.md"
+    if notes.exists():
+        lines += [notes.read_text().rstrip(), ""]
     for e in summary:
         lines += [f"## {e['scene']}", "", f"![{e['scene']}]({e['scene']}.png)", "",
                   f"Reference noise floor (relMSE): {e['floor']:.2e}."]

@@ -117,11 +117,54 @@ impl LightBounds {
     /// `p`, times the largest |cos| at `n` of the directions to the box. Zero only where the
     /// bounds prove that nothing inside them can light `p`. Finite.
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        let pc = self.bounds.center();
-        let d = p - pc;
+        Importance::new(self).eval(p, n)
+    }
+}
+
+/// [`LightBounds::importance`] with what depends on the bounds alone computed once (the tree's
+/// nodes store this): the same arithmetic, so the same bits, with three square roots fewer.
+#[derive(Clone, Copy, Debug)]
+struct Importance {
+    /// The box's centre, which is also its bounding sphere's.
+    center: Vec3,
+    /// Squared radius of the bounding sphere.
+    radius2: f32,
+    /// Half the box's diagonal: the floor of the squared distance (pbrt-v4).
+    half_diagonal: f32,
+    w: Vec3,
+    phi: f32,
+    cos_theta_o: f32,
+    sin_theta_o: f32,
+    cos_theta_e: f32,
+    two_sided: bool,
+}
+
+impl Importance {
+    fn new(lb: &LightBounds) -> Self {
+        let (center, r) = if lb.bounds.is_empty() {
+            (lb.bounds.center(), 0.0)
+        } else {
+            lb.bounds.bounding_sphere()
+        };
+        Self {
+            center,
+            radius2: r * r,
+            half_diagonal: 0.5 * lb.bounds.extent().length(),
+            w: lb.w,
+            phi: lb.phi,
+            cos_theta_o: lb.cos_theta_o,
+            sin_theta_o: safe_sqrt(1.0 - lb.cos_theta_o * lb.cos_theta_o),
+            cos_theta_e: lb.cos_theta_e,
+            two_sided: lb.two_sided,
+        }
+    }
+
+    #[inline]
+    fn eval(&self, p: Vec3, n: Vec3) -> f32 {
+        let d = p - self.center;
         let d2 = d
             .length_squared()
-            .max(0.5 * self.bounds.extent().length())
+            .max(self.half_diagonal)
             .max(f32::MIN_POSITIVE);
         let wi = d.normalize_or_zero();
         let mut cos_w = if wi == Vec3::ZERO {
@@ -136,18 +179,17 @@ impl LightBounds {
         let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
 
         // The cone of directions from p to the box's bounding sphere.
-        let (c, r) = self.bounds.bounding_sphere();
-        let dist2 = (p - c).length_squared();
-        let cos_b = if dist2 < r * r {
+        let dist2 = d.length_squared();
+        let cos_b = if dist2 < self.radius2 {
             -1.0
         } else {
-            safe_sqrt(1.0 - r * r / dist2)
+            safe_sqrt(1.0 - self.radius2 / dist2)
         };
         let sin_b = safe_sqrt(1.0 - cos_b * cos_b);
 
-        let sin_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
-        let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
-        let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+        let (sin_o, cos_o) = (self.sin_theta_o, self.cos_theta_o);
+        let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, cos_o);
+        let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, cos_o);
         let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
         if cos_p <= self.cos_theta_e {
             return 0.0;
@@ -319,7 +361,7 @@ const MAX_SAH_DEPTH: u32 = 48;
 
 #[derive(Clone, Debug)]
 struct Node {
-    lb: LightBounds,
+    lb: Importance,
     /// Leaf: the light; interior: the second child (the first is the next node).
     index: u32,
     leaf: bool,
@@ -390,7 +432,7 @@ impl Bvh {
         match &self.adaptive {
             None => self.p_infinite,
             Some((total, _)) => {
-                let root = self.nodes[0].lb.importance(p, n) as f64;
+                let root = self.nodes[0].lb.eval(p, n) as f64;
                 (*total as f64 / (*total as f64 + root)) as f32
             }
         }
@@ -411,7 +453,7 @@ impl Bvh {
             let (light, lb) = lights[0];
             self.trail[light as usize] = trail;
             self.nodes.push(Node {
-                lb,
+                lb: Importance::new(&lb),
                 index: light,
                 leaf: true,
             });
@@ -425,7 +467,7 @@ impl Bvh {
         .unwrap_or(lights.len() / 2);
         let me = self.nodes.len();
         self.nodes.push(Node {
-            lb: lights[0].1,
+            lb: Importance::new(&lights[0].1),
             index: 0,
             leaf: false,
         });
@@ -434,7 +476,7 @@ impl Bvh {
         self.nodes[me].index = self.nodes.len() as u32;
         let lb = self.build(b, depth + 1, trail | (1u64 << depth));
         let u = la.union(&lb);
-        self.nodes[me].lb = u;
+        self.nodes[me].lb = Importance::new(&u);
         u
     }
 
@@ -442,8 +484,8 @@ impl Bvh {
     /// child can contribute.
     #[inline]
     fn p_first(&self, i: usize, p: Vec3, n: Vec3) -> Option<f32> {
-        let c0 = self.nodes[i + 1].lb.importance(p, n) as f64;
-        let c1 = self.nodes[self.nodes[i].index as usize].lb.importance(p, n) as f64;
+        let c0 = self.nodes[i + 1].lb.eval(p, n) as f64;
+        let c1 = self.nodes[self.nodes[i].index as usize].lb.eval(p, n) as f64;
         let total = c0 + c1;
         (total > 0.0).then(|| (c0 / total) as f32)
     }

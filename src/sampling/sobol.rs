@@ -137,8 +137,10 @@ impl Matrices {
         }
         if dim == 1 {
             let b = index.to_le_bytes();
+            // The high bytes of a zsobol index are zero unless the film and spp are huge.
+            let used = if index >> 32 == 0 { 4 } else { 8 };
             let mut v = 0;
-            for (k, t) in DIM1_BYTES.iter().enumerate() {
+            for (k, t) in DIM1_BYTES[..used].iter().enumerate() {
                 v ^= t[b[k] as usize];
             }
             return v;

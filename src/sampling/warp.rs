@@ -10,12 +10,27 @@ pub fn square_to_uniform_disk_concentric(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, (PI / 4.0) * (o.y / o.x))
+    // θ = π/4 · (y/x) on the wedges |x| > |y|, π/2 − π/4 · (x/y) on the others, whose (cos θ,
+    // sin θ) is (sin a, cos a) of a = π/4 · (x/y): |a| ≤ π/4 either way.
+    if o.x.abs() > o.y.abs() {
+        let (s, c) = sin_cos_quarter_pi((PI / 4.0) * (o.y / o.x));
+        o.x * Vec2::new(c, s)
     } else {
-        (o.y, PI / 2.0 - (PI / 4.0) * (o.x / o.y))
-    };
-    r * Vec2::new(theta.cos(), theta.sin())
+        let (s, c) = sin_cos_quarter_pi((PI / 4.0) * (o.x / o.y));
+        o.y * Vec2::new(s, c)
+    }
+}
+
+/// `(sin a, cos a)` for |a| ≤ π/4 by their Taylor polynomials to degree 9 and 8 (truncation
+/// below 2·10⁻⁹, under half an f32 ulp of the results), in Horner form: no libm call on the
+/// hot path of every diffuse bounce.
+#[inline]
+fn sin_cos_quarter_pi(a: f32) -> (f32, f32) {
+    let a2 = a * a;
+    let s =
+        a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 / 362_880.0))));
+    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 / 40_320.0)));
+    (s, c)
 }
 
 /// Cosine-weighted hemisphere about +z (Malley's method); pdf = cos θ / π.
@@ -90,6 +105,45 @@ mod tests {
                 let c = square_to_uniform_cone(u, 0.8);
                 assert!(c.z >= 0.8 - 1e-6);
             }
+        }
+    }
+
+    #[test]
+    fn quarter_pi_sin_cos_matches_libm() {
+        let mut worst = 0.0f32;
+        for i in 0..=20_000 {
+            let a = (i as f32 / 10_000.0 - 1.0) * (PI / 4.0);
+            let (s, c) = sin_cos_quarter_pi(a);
+            let (s0, c0) = (a as f64).sin_cos();
+            worst = worst
+                .max((s as f64 - s0).abs() as f32)
+                .max((c as f64 - c0).abs() as f32);
+        }
+        assert!(worst < 1.5e-7, "worst error {worst}");
+    }
+
+    #[test]
+    fn concentric_disk_keeps_the_wedges_and_the_radius() {
+        for &(x, y) in &[
+            (0.9, 0.2),
+            (0.2, 0.9),
+            (-0.7, 0.1),
+            (0.1, -0.7),
+            (-0.5, -0.5),
+            (0.5, 0.5),
+        ] {
+            let u = Vec2::new(x * 0.5 + 0.5, y * 0.5 + 0.5);
+            let d = square_to_uniform_disk_concentric(u);
+            let r = f32::max(f32::abs(x), f32::abs(y));
+            assert!((d.length() - r).abs() < 1e-6, "{x},{y}: {d}");
+            let theta = if x.abs() > y.abs() {
+                (PI / 4.0) * (y / x)
+            } else {
+                PI / 2.0 - (PI / 4.0) * (x / y)
+            };
+            let radius = if x.abs() > y.abs() { x } else { y };
+            let e = radius * Vec2::new(theta.cos(), theta.sin());
+            assert!((d - e).length() < 1e-6, "{x},{y}: {d} vs {e}");
         }
     }
 }

@@ -206,6 +206,26 @@ impl Mesh {
         self.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p))
     }
 
+    /// No vertex normals, or every vertex normal of every non-degenerate triangle within about
+    /// 0.06° of the triangle's geometric normal `normalize((p1−p0)×(p2−p0))` (cos ≥ 1 − 2⁻²¹, the
+    /// resolution of an f32 dot product near 1): what `rectangle` and `cube` carry after any
+    /// `to_world`, and flat-shaded files. Interpolating such normals only adds rounding.
+    pub fn normals_are_flat(&self) -> bool {
+        let Some(ns) = &self.normals else {
+            return true;
+        };
+        self.indices.iter().all(|&[i0, i1, i2]| {
+            let [i0, i1, i2] = [i0, i1, i2].map(|i| i as usize);
+            let ng = (self.positions[i1] - self.positions[i0])
+                .cross(self.positions[i2] - self.positions[i0])
+                .normalize_or_zero();
+            ng == Vec3::ZERO
+                || [i0, i1, i2]
+                    .iter()
+                    .all(|&i| ns[i].dot(ng) >= 1.0 - 1.0 / (1 << 21) as f32)
+        })
+    }
+
     /// `Err(reason)` unless the mesh can be traced and sampled safely: at least one triangle,
     /// finite positions, indices in range, attribute arrays of the right length, finite
     /// non-zero normals and finite uvs.
@@ -277,7 +297,7 @@ impl Mesh {
             None => b,
         };
         let mut ng = e0.cross(e1).normalize_or_zero();
-        let mut n = match &self.normals {
+        let mut n = match self.normals.as_ref().filter(|_| !cdf.flat) {
             Some(ns) => {
                 let n = (ns[i0] * b0 + ns[i1] * b.x + ns[i2] * b.y).normalize_or_zero();
                 if n == Vec3::ZERO { ng } else { n }
@@ -298,12 +318,17 @@ impl Mesh {
     }
 }
 
-/// Cumulative distribution of triangle areas, normalised (`cdf[0] = 0`, `cdf[n] = 1`).
+/// Cumulative distribution of triangle areas, normalised (`cdf[0] = 0`, `cdf[n] = 1`), and
+/// whether the mesh's vertex normals can be ignored.
 #[derive(Clone, Debug)]
 pub struct AreaCdf {
     cdf: Vec<f32>,
     pub total: f64,
     pub inv_total: f32,
+    /// The mesh has no vertex normals, or each equals its triangles' geometric normal to f32
+    /// precision ([`Mesh::normals_are_flat`]: `rectangle`, `cube`, flat-shaded OBJ/PLY): hits and
+    /// samples then take the geometric normal as shading normal and skip the interpolation.
+    pub flat: bool,
 }
 
 impl AreaCdf {
@@ -326,6 +351,7 @@ impl AreaCdf {
             cdf,
             total,
             inv_total: (1.0 / total) as f32,
+            flat: mesh.normals_are_flat(),
         }
     }
 
@@ -371,11 +397,12 @@ impl ShapeType for Mesh {
     #[inline]
     fn surface_interaction(
         &self,
-        _: &AreaCdf,
+        cache: &AreaCdf,
         _ray: &Ray,
         hit: &PreliminaryIntersection,
     ) -> SurfaceInteraction {
-        super::triangle::interaction(self, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
+        let normals = self.normals.as_deref().filter(|_| !cache.flat);
+        super::triangle::interaction(self, normals, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
     }
 
     fn sample_position(&self, cdf: &AreaCdf, u: Vec2) -> PositionSample {

@@ -296,10 +296,55 @@ fn cube_is_mitsubas_layout() {
 }
 
 #[test]
-fn angle_weighted_normals_of_a_shared_vertex_cube() {
-    // 8 shared corners, 12 triangles: a corner touches 1 or 2 triangles of each face, so only
-    // angle weighting (each face contributes π/2) gives the symmetric (±1, ±1, ±1)/√3.
-    let mut m = Mesh {
+fn flat_vertex_normals_are_recognised_and_smooth_ones_kept() {
+    let shear = Mat4::from_cols_array(&[
+        1., 0., 0., 0., 0.7, 1., 0., 0., 0.3, 0., 2., 0., 0.1, -3., 5., 1.,
+    ]);
+    for t in [
+        Transform::IDENTITY,
+        tf(shear),
+        tf(Mat4::from_scale(Vec3::splat(1e-6))),
+    ] {
+        assert!(Mesh::rectangle(&t).normals_are_flat());
+        assert!(Mesh::cube(&t).normals_are_flat());
+    }
+    // A mirror flips the winding but not the inverse-transposed normals: they are opposite to
+    // the geometric normal, so they are not dropped (the shading normal stays theirs).
+    let mirror = tf(Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
+    assert!(!Mesh::rectangle(&mirror).normals_are_flat());
+    // Smooth normals of a shared-vertex cube deviate from every face's normal.
+    let mut m = Mesh::cube(&Transform::IDENTITY);
+    m.normals = None;
+    assert!(m.normals_are_flat());
+    let mut smooth = shared_vertex_cube();
+    smooth.compute_vertex_normals();
+    assert!(!smooth.normals_are_flat());
+    // One vertex normal tilted by 0.1°: kept.
+    let mut r = Mesh::rectangle(&Transform::IDENTITY);
+    let a = 0.1f32.to_radians();
+    r.normals.as_mut().unwrap()[2] = Vec3::new(a.sin(), 0.0, a.cos());
+    assert!(!r.normals_are_flat());
+    // A flat mesh shades with its geometric normal, hit and sample alike.
+    let s = Shape::mesh(Mesh::rectangle(&tf(shear))).unwrap();
+    let m = Mesh::rectangle(&tf(shear));
+    let hit = PreliminaryIntersection {
+        t: 1.0,
+        b1: 0.3,
+        b2: 0.2,
+        shape: 0,
+        prim: 1,
+        tri: m.triangle(1),
+    };
+    let ray = Ray::new(Vec3::ZERO, Vec3::Z);
+    let it = s.compute_surface_interaction(&ray, &hit);
+    assert_eq!(it.ns, it.ng);
+    let ps = s.sample_area(Vec2::new(0.3, 0.6));
+    assert_eq!(ps.n, ps.ng);
+}
+
+/// The cube [−1, 1]³ with 8 shared corners and 12 triangles, outward, without normals.
+fn shared_vertex_cube() -> Mesh {
+    Mesh {
         positions: (0..8)
             .map(|i| {
                 Vec3::new(
@@ -324,7 +369,14 @@ fn angle_weighted_normals_of_a_shared_vertex_cube() {
             [3, 7, 5], // x = −1, +1
         ],
         ..Default::default()
-    };
+    }
+}
+
+#[test]
+fn angle_weighted_normals_of_a_shared_vertex_cube() {
+    // 8 shared corners, 12 triangles: a corner touches 1 or 2 triangles of each face, so only
+    // angle weighting (each face contributes π/2) gives the symmetric (±1, ±1, ±1)/√3.
+    let mut m = shared_vertex_cube();
     m.compute_vertex_normals();
     for (p, n) in m.positions.iter().zip(m.normals.as_ref().unwrap()) {
         assert!(n.abs_diff_eq(p.normalize(), 1e-6), "{p} → {n}");

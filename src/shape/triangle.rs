@@ -203,9 +203,12 @@ fn t_error_bound([max_x, max_y, max_z]: [f32; 3], max_e: f32, inv_det: f32) -> f
 /// the BVH has them in cache), at barycentrics `(b1, b2)` (Mitsuba's
 /// `Mesh::compute_surface_interaction`): position re-interpolated from the vertices, geometric
 /// normal `normalize((p1−p0)×(p2−p0))`, interpolated shading normal, uv or barycentric uv.
-/// The index buffer is read only when the mesh has normals or uvs.
+/// `normals`: the mesh's vertex normals, or `None` to shade with the geometric normal (a mesh
+/// whose normals are flat, [`Mesh::normals_are_flat`]). The index buffer is read only when there
+/// are normals or uvs.
 pub(crate) fn interaction(
     mesh: &Mesh,
+    normals: Option<&[Vec3]>,
     prim: u32,
     [p0, p1, p2]: [Vec3; 3],
     t: f32,
@@ -245,7 +248,7 @@ pub(crate) fn interaction(
         };
     }
     let mut ns = ng;
-    if let Some(normals) = &mesh.normals {
+    if let Some(normals) = normals {
         let [i0, i1, i2] = idx();
         let n = normals[i0] * b0 + normals[i1] * b1 + normals[i2] * b2;
         let n = n.normalize_or_zero();

@@ -106,6 +106,13 @@ impl Spectrum {
 pub struct PiecewiseLinear {
     lambda: Vec<f32>,
     values: Vec<f32>,
+    /// Search accelerator over `[lambda[0], lambda[n-1]]` in `grid.len()` equal cells: cell c
+    /// holds the index of the first node above the cell's start, from which [`Self::eval`]
+    /// steps to the exact segment (at most a few nodes; a binary search over a metal's 56 nodes
+    /// cost 6 % of a render of `metals.json`).
+    grid: Vec<u32>,
+    /// Cells per nanometre.
+    grid_scale: f32,
 }
 
 impl PiecewiseLinear {
@@ -114,7 +121,22 @@ impl PiecewiseLinear {
     pub fn new(lambda: Vec<f32>, values: Vec<f32>) -> Self {
         assert!(lambda.len() == values.len() && lambda.len() >= 2);
         debug_assert!(lambda.windows(2).all(|w| w[0] < w[1]));
-        Self { lambda, values }
+        let n = lambda.len();
+        let cells = (4 * n).next_power_of_two().min(4096);
+        let span = lambda[n - 1] - lambda[0];
+        let grid_scale = if span > 0.0 { cells as f32 / span } else { 0.0 };
+        let grid = (0..cells)
+            .map(|c| {
+                let start = lambda[0] + c as f32 / grid_scale;
+                lambda.partition_point(|&x| x <= start) as u32
+            })
+            .collect();
+        Self {
+            lambda,
+            values,
+            grid,
+            grid_scale,
+        }
     }
 
     pub fn lambda(&self) -> &[f32] {
@@ -130,8 +152,17 @@ impl PiecewiseLinear {
         if !(l >= self.lambda[0] && l <= self.lambda[n - 1]) {
             return 0.0;
         }
-        // Index of the first node > l, so that lambda[i-1] <= l < lambda[i].
-        let i = self.lambda.partition_point(|&x| x <= l).clamp(1, n - 1);
+        // Index of the first node > l, so that lambda[i-1] <= l < lambda[i]: from the grid
+        // cell's guess, stepped until it is exactly that (whatever the rounding of the cell).
+        let cell = (((l - self.lambda[0]) * self.grid_scale) as usize).min(self.grid.len() - 1);
+        let mut i = self.grid[cell] as usize;
+        while i > 0 && self.lambda[i - 1] > l {
+            i -= 1;
+        }
+        while i < n && self.lambda[i] <= l {
+            i += 1;
+        }
+        let i = i.clamp(1, n - 1);
         let (l0, l1) = (self.lambda[i - 1], self.lambda[i]);
         let t = (l - l0) / (l1 - l0);
         self.values[i - 1] * (1.0 - t) + self.values[i] * t
@@ -151,6 +182,43 @@ mod tests {
         assert!((p.eval(575.0) - 0.7).abs() < 1e-6);
         assert!((p.eval(650.0) - 0.9).abs() < 1e-6);
         assert_eq!(p.eval(660.0), 0.0);
+    }
+
+    #[test]
+    fn piecewise_grid_search_finds_the_binary_search_segment() {
+        // Irregular nodes (a metal table), a two-node table and a clustered one: every lookup
+        // must land in the segment a full binary search finds, bit for bit.
+        let mut rng = crate::sampling::Rng::from_u64(3);
+        let clustered: Vec<f32> = (0..40)
+            .map(|i| 400.0 + (i as f32).powi(3) * 0.004)
+            .collect();
+        for lambda in [
+            // Geometric spacing from 299 to 886 nm, as the metal tables (56 nodes).
+            (0..56)
+                .map(|i| 298.757 * (885.601f32 / 298.757).powf(i as f32 / 55.0))
+                .collect(),
+            vec![360.0, 830.0],
+            clustered,
+        ] {
+            let values: Vec<f32> = (0..lambda.len()).map(|i| (i * 7 % 11) as f32).collect();
+            let p = PiecewiseLinear::new(lambda.clone(), values.clone());
+            let (lo, hi) = (lambda[0], lambda[lambda.len() - 1]);
+            let mut probes: Vec<f32> = lambda.clone();
+            probes.extend(lambda.iter().map(|&l| l.next_up()));
+            probes.extend(lambda.iter().map(|&l| l.next_down()));
+            probes.extend((0..10_000).map(|_| lo + (hi - lo) * rng.next_1d()));
+            for l in probes {
+                let n = lambda.len();
+                let expect = if !(l >= lo && l <= hi) {
+                    0.0
+                } else {
+                    let i = lambda.partition_point(|&x| x <= l).clamp(1, n - 1);
+                    let t = (l - lambda[i - 1]) / (lambda[i] - lambda[i - 1]);
+                    values[i - 1] * (1.0 - t) + values[i] * t
+                };
+                assert_eq!(p.eval(l).to_bits(), expect.to_bits(), "λ = {l}");
+            }
+        }
     }
 
     #[test]
