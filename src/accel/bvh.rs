@@ -14,8 +14,19 @@
 //! `(index, count)`: `count == 0` → `index` is the child's own node; otherwise the child is a
 //! leaf of `count & !MIXED` primitives starting at `index` in the leaf-ordered primitive
 //! arrays. Unused slots hold an inverted (empty) box that no ray hits. Boxes are tested four at
-//! a time with SSE (glam `Vec4`). Primitive geometry is pre-gathered in 36-byte records
-//! (triangle vertices); ids live in a side array read once per ray, prefetched at each hit.
+//! a time with SSE (glam `Vec4`). Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
+//! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats), each
+//! leaf starting at a packet: a triangle leaf is tested 4 triangles at a time
+//! ([`TriRay::prefilter4`], the scalar watertight test's own arithmetic lane by lane, so the
+//! hits are bit-identical to testing one triangle at a time, in the same order). ids live in a
+//! side array read once per ray, prefetched at each hit.
+//!
+//! Packets against one triangle at a time (interleaved A/B of whole renders, paths/s):
+//! torus_knot 1.079 (95 % 1.057–1.100), cornell_box 1.010 (0.991–1.030). The cost is padding:
+//! leaves average about 2.3 triangles on the knot, so slots are about 1.7× the primitives
+//! (+7 % peak RSS on torus_knot). An SAH that prices a leaf by packets (⌈n/4⌉) makes fuller
+//! leaves and less padding, but traced 0.91× on cornell_box (bigger leaves, less culling) and
+//! 1.02× on the knot: not kept.
 //!
 //! Why 8-wide (1M-triangle benchmark, single-thread CPU time, Mrays/s incoherent / primary):
 //! binary with 64-byte sibling pairs 0.61 / 3.5 → 4-wide 0.79 / 4.0 (same hit-record code);
@@ -114,6 +125,40 @@ struct PrimGeom {
     p: [[f32; 3]; 3],
 }
 
+/// The geometry of four consecutive slots in SIMD form (144 bytes): `p[vertex][axis]` holds
+/// the coordinate of each lane's [`PrimGeom`] vertex. Every leaf starts at a multiple of 4
+/// slots, so a triangle leaf of n primitives is ⌈n/4⌉ packets tested 4 lanes at a time
+/// ([`TriRay::prefilter4`]); the lanes past a leaf's end are padding, never tested.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct Packet {
+    p: [[Vec4; 3]; 3],
+}
+
+impl Packet {
+    const PAD: Packet = Packet {
+        p: [[Vec4::ZERO; 3]; 3],
+    };
+
+    #[inline(always)]
+    fn lane(&self, k: usize) -> PrimGeom {
+        PrimGeom {
+            p: self.p.map(|v| v.map(|a| a[k])),
+        }
+    }
+
+    fn set_lane(&mut self, k: usize, g: &PrimGeom) {
+        for (v, pv) in g.p.iter().enumerate() {
+            for (a, &x) in pv.iter().enumerate() {
+                self.p[v][a][k] = x;
+            }
+        }
+    }
+}
+
+/// Slots per [`Packet`].
+const LANES: usize = 4;
+
 /// Leaf flag in a child's `count`: the leaf holds a sphere or disk (slow path reads `kinds`).
 const MIXED: u32 = 1 << 31;
 
@@ -141,8 +186,9 @@ pub struct BvhStats {
 
 pub struct Bvh {
     nodes: Vec<WideNode>,
-    /// Leaf-ordered primitive geometry, ids `(shape, index in shape)` and kinds.
-    geom: Vec<PrimGeom>,
+    /// Leaf-ordered primitive geometry in packets of 4 slots, and per slot the ids `(shape,
+    /// index in shape)` and kind; each leaf starts at a multiple of 4 slots (padding between).
+    packets: Vec<Packet>,
     ids: Vec<(u32, u32)>,
     kinds: Vec<u8>,
     /// The root as a child reference `(index, count)`; `count == 0` → `nodes[index]`.
@@ -412,12 +458,20 @@ fn build_rec(refs: &mut [Ref], first: u32, bounds: Aabb, depth: u32, bp: &BuildP
 
 /// Depth-first flattening into 4-wide nodes; returns the node as a child reference
 /// `(index, count)`.
+/// Where [`flatten`] puts each leaf: `(first, count)` in the build's order, and its first slot
+/// in the packed arrays (a multiple of [`LANES`]; increasing in flattening order).
+struct LeafSlots {
+    leaves: Vec<(u32, u32, u32)>,
+    slots: usize,
+}
+
 fn flatten(
     node: &Node,
     nodes: &mut Vec<WideNode>,
     depth: u32,
     st: &mut BvhStats,
     kinds: &[u8],
+    out: &mut LeafSlots,
 ) -> (u32, u32) {
     st.max_depth = st.max_depth.max(depth);
     match node {
@@ -426,7 +480,11 @@ fn flatten(
             st.max_leaf_size = st.max_leaf_size.max(*count);
             let range = *first as usize..(*first + *count) as usize;
             let mixed = kinds[range].iter().any(|&k| k as u32 != KIND_TRIANGLE);
-            (*first, *count | if mixed { MIXED } else { 0 })
+            let start = out.slots;
+            out.slots += (*count as usize).div_ceil(LANES) * LANES;
+            assert!(out.slots < 1 << 32, "more than 2³² BVH slots");
+            out.leaves.push((*first, *count, start as u32));
+            (start as u32, *count | if mixed { MIXED } else { 0 })
         }
         Node::Inner { kids } => {
             st.interior_nodes += 1;
@@ -450,7 +508,7 @@ fn flatten(
             nodes.push(EMPTY_NODE);
             let mut n = EMPTY_NODE;
             for (k, c) in ch.iter().enumerate() {
-                let (index, count) = flatten(&c.1, nodes, depth + 1, st, kinds);
+                let (index, count) = flatten(&c.1, nodes, depth + 1, st, kinds, out);
                 for axis in 0..3 {
                     n.lo[axis][k] = c.0.min[axis];
                     n.hi[axis][k] = c.0.max[axis];
@@ -694,7 +752,7 @@ impl Bvh {
         if prims.is_empty() {
             return Bvh {
                 nodes: Vec::new(),
-                geom: Vec::new(),
+                packets: Vec::new(),
                 ids: Vec::new(),
                 kinds: Vec::new(),
                 root: (0, 0),
@@ -703,29 +761,45 @@ impl Bvh {
             };
         }
         let tree = build_rec(&mut refs, 0, bounds, 0, &bp);
-        let geom = refs
-            .par_iter()
-            .map(|r| {
-                let p = &prims[r.id() as usize];
-                PrimGeom { p: [p.a, p.b, p.c] }
-            })
-            .collect();
-        let ids = refs
-            .par_iter()
-            .map(|r| (prims[r.id() as usize].shape, prims[r.id() as usize].index))
-            .collect();
         let kinds: Vec<u8> = refs
             .par_iter()
             .map(|r| prims[r.id() as usize].kind as u8)
             .collect();
         let mut nodes = Vec::with_capacity(refs.len() / 4 + 1);
-        let root = flatten(&tree, &mut nodes, 0, &mut stats, &kinds);
+        let mut slots = LeafSlots {
+            leaves: Vec::new(),
+            slots: 0,
+        };
+        let root = flatten(&tree, &mut nodes, 0, &mut stats, &kinds, &mut slots);
+        // Slot s of the packed arrays: the build-order primitive it holds, if not padding.
+        let leaves = &slots.leaves;
+        let source = |s: usize| -> Option<&Prim> {
+            let l = leaves.partition_point(|&(_, _, start)| start as usize <= s) - 1;
+            let (first, count, start) = leaves[l];
+            let k = s - start as usize;
+            (k < count as usize).then(|| &prims[refs[first as usize + k].id() as usize])
+        };
+        let mut packets = vec![Packet::PAD; slots.slots / LANES];
+        packets.par_iter_mut().enumerate().for_each(|(q, pk)| {
+            for k in 0..LANES {
+                if let Some(p) = source(LANES * q + k) {
+                    pk.set_lane(k, &PrimGeom { p: [p.a, p.b, p.c] });
+                }
+            }
+        });
+        let (ids, kinds): (Vec<(u32, u32)>, Vec<u8>) = (0..slots.slots)
+            .into_par_iter()
+            .map(|s| match source(s) {
+                Some(p) => ((p.shape, p.index), p.kind as u8),
+                None => ((u32::MAX, u32::MAX), KIND_TRIANGLE as u8),
+            })
+            .unzip();
         stats.sah_cost = sah_cost(&tree, bounds, bp.traversal_cost);
         // Freeing ~N/2 boxed nodes takes a while: do it off the caller's critical path.
         rayon::spawn(move || drop(tree));
         Bvh {
             nodes,
-            geom,
+            packets,
             ids,
             kinds,
             root,
@@ -761,7 +835,10 @@ impl Bvh {
             b2: h.b2,
             shape,
             prim,
-            tri: self.geom[slot].p.map(Vec3::from),
+            tri: self.packets[slot / LANES]
+                .lane(slot % LANES)
+                .p
+                .map(Vec3::from),
         }
     }
 
@@ -769,7 +846,7 @@ impl Bvh {
     /// come back in registers, so the caller builds the [`PreliminaryIntersection`] inline.
     #[inline]
     pub(crate) fn intersect_raw(&self, ray: &Ray, t_max: f32) -> Option<RawHit> {
-        if self.geom.is_empty() {
+        if self.ids.is_empty() {
             return None;
         }
         let r = RayCtx::new(ray.o, ray.d);
@@ -793,7 +870,7 @@ impl Bvh {
     /// Any hit with `0 < t < t_max` along `ray.o + t ray.d`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        if self.geom.is_empty() {
+        if self.ids.is_empty() {
             return false;
         }
         let r = RayCtx::new(ray.o, ray.d);
@@ -837,7 +914,7 @@ impl Bvh {
         };
         let mut found = false;
         let nodes = self.nodes.as_slice();
-        let geom = self.geom.as_slice();
+        let packets = self.packets.as_slice();
         loop {
             if count == 0 {
                 let n = &nodes[index as usize];
@@ -862,8 +939,9 @@ impl Bvh {
                             );
                         } else {
                             prefetch(
-                                geom.as_ptr().wrapping_add(n.index[k] as usize) as *const u8,
-                                1,
+                                packets.as_ptr().wrapping_add(n.index[k] as usize / LANES)
+                                    as *const u8,
+                                3,
                             );
                         }
                     }
@@ -892,28 +970,62 @@ impl Bvh {
                 }
             } else {
                 let first = index as usize;
-                let leaf = &geom[first..first + (count & !MIXED) as usize];
-                for (k, g) in leaf.iter().enumerate() {
-                    let h = if count & MIXED == 0 || self.kinds[first + k] as u32 == KIND_TRIANGLE {
-                        r.tri.intersect(&g.p[0], &g.p[1], &g.p[2], closest)
-                    } else {
-                        hit_analytic(g, self.kinds[first + k], r, closest)
-                    };
-                    if let Some((t, b1, b2)) = h {
-                        // The ids are read once traversal ends: start fetching them now.
-                        prefetch(self.ids.as_ptr().wrapping_add(first + k) as *const u8, 1);
-                        closest = t;
-                        cull = t * ROBUST;
-                        found = true;
-                        hit = RawHit {
-                            t,
-                            b1,
-                            b2,
-                            slot: (first + k) as u32,
-                        };
-                        if ANY {
-                            return (true, hit);
+                let n = (count & !MIXED) as usize;
+                // Each hit in slot order, as a scalar loop over the slots would find them.
+                macro_rules! accept {
+                    ($slot:expr, $h:expr) => {
+                        if let Some((t, b1, b2)) = $h {
+                            let slot = $slot;
+                            // The ids are read once traversal ends: start fetching them now.
+                            prefetch(self.ids.as_ptr().wrapping_add(slot) as *const u8, 1);
+                            closest = t;
+                            cull = t * ROBUST;
+                            found = true;
+                            hit = RawHit {
+                                t,
+                                b1,
+                                b2,
+                                slot: slot as u32,
+                            };
+                            if ANY {
+                                return (true, hit);
+                            }
                         }
+                    };
+                }
+                if count & MIXED == 0 {
+                    for q in 0..n.div_ceil(LANES) {
+                        let pk = &packets[first / LANES + q];
+                        let valid = if LANES * (q + 1) <= n {
+                            (1 << LANES) - 1
+                        } else {
+                            (1 << (n - LANES * q)) - 1
+                        };
+                        let quad = r.tri.prefilter4(&pk.p, closest, valid);
+                        let mut lanes = quad.candidates | quad.exact_zero;
+                        while lanes != 0 {
+                            let k = lanes.trailing_zeros() as usize;
+                            lanes &= lanes - 1;
+                            let g = || pk.lane(k).p;
+                            let h = if quad.exact_zero & (1 << k) != 0 {
+                                let g = g();
+                                r.tri.intersect(&g[0], &g[1], &g[2], closest)
+                            } else {
+                                r.tri.finish4(&quad, k, closest, g)
+                            };
+                            accept!(first + LANES * q + k, h);
+                        }
+                    }
+                } else {
+                    for slot in first..first + n {
+                        let g = packets[slot / LANES].lane(slot % LANES);
+                        let kind = self.kinds[slot];
+                        let h = if kind as u32 == KIND_TRIANGLE {
+                            r.tri.intersect(&g.p[0], &g.p[1], &g.p[2], closest)
+                        } else {
+                            hit_analytic(&g, kind, r, closest)
+                        };
+                        accept!(slot, h);
                     }
                 }
             }

@@ -30,7 +30,8 @@
 //! A binary BVH built with binned SAH (top levels split in parallel with `rayon::join`, large
 //! nodes binned in parallel), collapsed into 8-wide nodes flattened depth-first (256 bytes: 8
 //! child boxes in SoA form, tested 4 at a time with SSE), leaves of ≤ 8 primitives stored
-//! contiguously in leaf order with the triangle vertices pre-gathered (36 bytes each). Spheres
+//! contiguously in leaf order with the triangle vertices pre-gathered in SoA packets of 4
+//! (each leaf starts at a packet; its triangles are tested 4 at a time). Spheres
 //! and disks are primitives of the same tree (leaves holding one take a flagged slow path, so
 //! triangle-only leaves pay nothing). Traversal: fixed-size uninitialised stack (no
 //! allocation), nearest child first, far children culled on pop against the closest hit, per-ray

@@ -6,7 +6,7 @@ use crate::geometry::{Mat4, Ray, Transform};
 use crate::sampling::chi2::{self, Chi2Config, Discrete};
 use crate::sampling::{Rng, warp};
 use disk::DiskFrame;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use std::f32::consts::PI;
 use triangle::TriRay;
 
@@ -115,6 +115,91 @@ fn sphere_hits_from_outside_inside_and_grazing() {
         f32::INFINITY,
     );
     assert!(approx(t.unwrap(), 1e4 - 1e-2, 1e-6));
+}
+
+#[test]
+fn four_lane_triangle_test_equals_the_scalar_test_lane_by_lane() {
+    // Random rays against packets of 4 triangles, with shared edges and vertices (exact-zero
+    // edge functions), triangles through the origin, degenerate and far ones, at every t_max:
+    // prefilter4 + finish4 (or intersect for the exact-zero lanes) must give the scalar
+    // test's result bit for bit, and never drop a lane the scalar test hits.
+    let mut rng = Rng::from_u64(11);
+    let grid = |rng: &mut Rng| {
+        Vec3::new(
+            (rng.next_1d() * 4.0).floor() - 2.0,
+            (rng.next_1d() * 4.0).floor() - 2.0,
+            (rng.next_1d() * 4.0).floor() - 2.0,
+        )
+    };
+    let (mut hits, mut zeros) = (0, 0);
+    for case in 0..20_000 {
+        let o = if case % 3 == 0 {
+            grid(&mut rng)
+        } else {
+            Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 4.0 - 2.0
+        };
+        let target = if case % 5 == 0 {
+            grid(&mut rng)
+        } else {
+            Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) - 0.5
+        };
+        let d = target - o;
+        if d.length_squared() == 0.0 {
+            continue;
+        }
+        let r = TriRay::new(o, d);
+        let tris: Vec<[[f32; 3]; 3]> = (0..4)
+            .map(|k| {
+                let v = |rng: &mut Rng| {
+                    if (case + k) % 2 == 0 {
+                        grid(rng)
+                    } else {
+                        Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 3.0 - 1.5
+                    }
+                };
+                let a = v(&mut rng);
+                let b = if case % 17 == 0 { a } else { v(&mut rng) };
+                [a.to_array(), b.to_array(), v(&mut rng).to_array()]
+            })
+            .collect();
+        let mut p = [[Vec4::ZERO; 3]; 3];
+        for (k, t) in tris.iter().enumerate() {
+            for v in 0..3 {
+                for a in 0..3 {
+                    p[v][a][k] = t[v][a];
+                }
+            }
+        }
+        let t_max = [f32::INFINITY, 1.0, 0.5, 1e-3][case % 4];
+        let valid = [0xF, 0x7, 0x1][case % 3];
+        let q = r.prefilter4(&p, t_max, valid);
+        assert_eq!(q.candidates & q.exact_zero, 0);
+        for (k, t) in tris.iter().enumerate() {
+            let scalar = r.intersect(&t[0], &t[1], &t[2], t_max);
+            let bit = 1 << k;
+            let four = if valid & bit == 0 {
+                continue;
+            } else if q.exact_zero & bit != 0 {
+                zeros += 1;
+                r.intersect(&t[0], &t[1], &t[2], t_max)
+            } else if q.candidates & bit != 0 {
+                r.finish4(&q, k, t_max, || *t)
+            } else {
+                None
+            };
+            let bits = |h: Option<(f32, f32, f32)>| h.map(|(a, b, c)| [a, b, c].map(f32::to_bits));
+            assert_eq!(
+                bits(four),
+                bits(scalar),
+                "case {case} lane {k}: {t:?} o {o} d {d}"
+            );
+            hits += scalar.is_some() as u32;
+        }
+    }
+    assert!(
+        hits > 2_000 && zeros > 100,
+        "{hits} hits, {zeros} exact-zero lanes"
+    );
 }
 
 #[test]

@@ -15,7 +15,7 @@
 use super::Mesh;
 use super::SurfaceInteraction;
 use crate::geometry::{coordinate_system, gamma};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// Per-ray constants of the watertight test: the axis permutation that makes `kz` the dominant
 /// direction axis, and the shear that maps the direction to +z.
@@ -28,6 +28,24 @@ pub struct TriRay {
     sx: f32,
     sy: f32,
     sz: f32,
+}
+
+/// Four triangles' state between [`TriRay::prefilter4`] and [`TriRay::finish4`]: lane masks and
+/// the per-lane values the scalar test would hold at that point.
+#[derive(Clone, Copy, Debug)]
+pub struct Quad {
+    /// Lanes that may hit: finish each with [`TriRay::finish4`].
+    pub candidates: u32,
+    /// Lanes with an edge function exactly 0 in f32: decide each with [`TriRay::intersect`].
+    pub exact_zero: u32,
+    u: Vec4,
+    v: Vec4,
+    w: Vec4,
+    det: Vec4,
+    tt: Vec4,
+    max_x: Vec4,
+    max_y: Vec4,
+    max_z: Vec4,
 }
 
 impl TriRay {
@@ -142,6 +160,87 @@ impl TriRay {
             // the f32 bound is ~10⁻⁵ of the scene scale, and near a convex edge rejecting every
             // hit that close lets rays slip out through the adjacent face.
             t = self.t_f64(p0, p1, p2).filter(|&t| t < t_max)?;
+        }
+        Some((t, v * inv, w * inv))
+    }
+
+    /// The first half of [`TriRay::intersect`] for four triangles at once, `p[vertex][axis]`
+    /// holding lane k's coordinates: the same f32 operations in the same order, so lane by lane
+    /// the same values. Returns the lanes (of `valid`) that pass the edge and distance tests
+    /// before the division, and those whose edge functions need the f64 path (an exact 0),
+    /// which [`TriRay::intersect`] must decide; [`TriRay::finish4`] completes a candidate.
+    #[inline(always)]
+    pub fn prefilter4(&self, p: &[[Vec4; 3]; 3], t_max: f32, valid: u32) -> Quad {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let o = self.o;
+        let rel = |v: usize, k: usize| p[v][k] - Vec4::splat(Self::get(&o, k));
+        let (az, bz, cz) = (rel(0, kz), rel(1, kz), rel(2, kz));
+        let (sx, sy) = (Vec4::splat(self.sx), Vec4::splat(self.sy));
+        let ax = rel(0, kx) - sx * az;
+        let ay = rel(0, ky) - sy * az;
+        let bx = rel(1, kx) - sx * bz;
+        let by = rel(1, ky) - sy * bz;
+        let cx = rel(2, kx) - sx * cz;
+        let cy = rel(2, ky) - sy * cz;
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let exact_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & valid;
+        let outside = (u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero))
+            & (u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero));
+        let det = u + v + w;
+        let tt = (u * az + v * bz + w * cz) * Vec4::splat(self.sz);
+        let far = Vec4::splat(t_max) * det * Vec4::splat(1.0 + 4.0 * f32::EPSILON);
+        // As `intersect`'s branches, negated forms included, so NaNs fall the same way.
+        let pos = det.cmpgt(zero);
+        let reject_pos = tt.cmple(zero) | tt.cmpgt(far);
+        let reject_neg = tt.cmpge(zero) | tt.cmplt(far);
+        let pm = pos.bitmask();
+        let reject = (reject_pos.bitmask() & pm) | (reject_neg.bitmask() & !pm);
+        let keep = !(outside.bitmask() | det.cmpeq(zero).bitmask() | reject) & valid & !exact_zero;
+        let amax = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
+        Quad {
+            candidates: keep,
+            exact_zero,
+            u,
+            v,
+            w,
+            det,
+            tt,
+            max_x: amax(ax, bx, cx),
+            max_y: amax(ay, by, cy),
+            max_z: amax(az, bz, cz) * Vec4::splat(self.sz.abs()),
+        }
+    }
+
+    /// The second half of [`TriRay::intersect`] for candidate `lane` of `q`, against the current
+    /// `t_max`: what `intersect` returns for that triangle (`tri` gives its vertices for the
+    /// rare f64 re-decision of a hit within rounding of the origin).
+    #[inline(always)]
+    pub fn finish4(
+        &self,
+        q: &Quad,
+        lane: usize,
+        t_max: f32,
+        tri: impl FnOnce() -> [[f32; 3]; 3],
+    ) -> Option<(f32, f32, f32)> {
+        let (det, tt) = (q.det[lane], q.tt[lane]);
+        let inv = 1.0 / det;
+        let mut t = tt * inv;
+        if !(t > 0.0 && t < t_max) {
+            return None;
+        }
+        let (u, v, w) = (q.u[lane], q.v[lane], q.w[lane]);
+        let max_e = u.abs().max(v.abs()).max(w.abs());
+        let dt = t_error_bound(
+            [q.max_x[lane], q.max_y[lane], q.max_z[lane]],
+            max_e,
+            inv.abs(),
+        );
+        if t <= dt {
+            let [p0, p1, p2] = tri();
+            t = self.t_f64(&p0, &p1, &p2).filter(|&t| t < t_max)?;
         }
         Some((t, v * inv, w * inv))
     }
