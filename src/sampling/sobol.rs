@@ -84,6 +84,22 @@ static DIM1_BYTES: [[u32; 256]; 8] = {
     t
 };
 
+/// [`DIM1_BYTES`] with every entry bit-reversed: since reversal commutes with ⊕, `C_1 ⊗ i`
+/// reversed is the ⊕ of these, which is what [`owen_scramble_reversed`] takes.
+static DIM1_BYTES_REVERSED: [[u32; 256]; 8] = {
+    let mut t = DIM1_BYTES;
+    let mut b = 0;
+    while b < 8 {
+        let mut v = 0;
+        while v < 256 {
+            t[b][v] = t[b][v].reverse_bits();
+            v += 1;
+        }
+        b += 1;
+    }
+    t
+};
+
 impl Matrices {
     const fn new() -> Self {
         let mut columns = [[0u32; INDEX_BITS]; DIMENSIONS];
@@ -128,6 +144,26 @@ impl Matrices {
         Self { columns }
     }
 
+    /// [`Matrices::sample_bits`] bit-reversed (what scrambling works on): for dimension 0 that is
+    /// the index itself, for dimension 1 byte tables of reversed columns; one reversal fewer
+    /// each way than reversing `sample_bits`.
+    #[inline]
+    pub fn sample_bits_reversed(&self, index: u64, dim: usize) -> u32 {
+        match dim {
+            0 => index as u32,
+            1 => {
+                let b = index.to_le_bytes();
+                let used = if index >> 32 == 0 { 4 } else { 8 };
+                let mut v = 0;
+                for (k, t) in DIM1_BYTES_REVERSED[..used].iter().enumerate() {
+                    v ^= t[b[k] as usize];
+                }
+                v
+            }
+            _ => self.sample_bits(index, dim).reverse_bits(),
+        }
+    }
+
     /// Dimension `dim` of point `index` as a 32-bit binary fraction: `C_dim ⊗ index`.
     #[inline]
     pub fn sample_bits(&self, index: u64, dim: usize) -> u32 {
@@ -163,8 +199,14 @@ impl Matrices {
 /// input bits: a nested uniform scramble.
 #[inline]
 pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
-    let mut x = x.reverse_bits();
-    x = x.wrapping_add(seed);
+    owen_scramble_reversed(x.reverse_bits(), seed)
+}
+
+/// [`nested_uniform_scramble`] of the value whose bit reversal is `xr` (as
+/// [`Matrices::sample_bits_reversed`] gives it), so the first reversal is skipped.
+#[inline]
+pub fn owen_scramble_reversed(xr: u32, seed: u32) -> u32 {
+    let mut x = xr.wrapping_add(seed);
     x ^= x.wrapping_mul(0x6c50_b47c);
     x ^= x.wrapping_mul(0xb82f_1e52);
     x ^= x.wrapping_mul(0xc7af_e638);
@@ -184,6 +226,24 @@ mod tests {
 
     fn point(index: u64, dim: usize) -> f64 {
         MATRICES.sample_bits(index, dim) as f64 / 4_294_967_296.0
+    }
+
+    #[test]
+    fn reversed_sample_bits_and_scramble_match_the_plain_ones() {
+        for n in 0..20_000u64 {
+            let h = crate::sampling::mix64(n);
+            // Small indices, and indices using all 64 bits.
+            let index = if n % 2 == 0 { n } else { h };
+            let seed = (h >> 17) as u32;
+            for dim in [0, 1, 2, 7] {
+                let x = MATRICES.sample_bits(index, dim);
+                assert_eq!(MATRICES.sample_bits_reversed(index, dim), x.reverse_bits());
+                assert_eq!(
+                    owen_scramble_reversed(x.reverse_bits(), seed),
+                    nested_uniform_scramble(x, seed)
+                );
+            }
+        }
     }
 
     #[test]

@@ -92,10 +92,35 @@ pub struct ZSobol {
     dimension: u32,
     /// `π_d` of the pixel digits (those above the sample digits) depends on the pixel and `d`
     /// only, and the render loop draws all samples of a pixel in a row: a direct-mapped memo of
-    /// it per dimension, for the pixel `memo_pixel`, saves most of the per-digit hashes.
-    memo: Box<[(u64, u64); MEMO]>,
-    memo_pixel: u64,
+    /// it and of `d`'s key, per dimension and tagged with the pixel, saves most of the
+    /// per-digit hashes and the key's.
+    memo: Box<[Memo; MEMO]>,
 }
+
+/// One entry of [`ZSobol::memo`].
+#[derive(Clone, Copy, Debug)]
+struct Memo {
+    /// The pixel's Morton code (`u64::MAX`: empty; codes have at most 32 bits).
+    pixel: u64,
+    dim: u32,
+    key: u64,
+    /// `π_d` of the pixel digits, in place.
+    prefix: u64,
+    /// The Morton index above the lowest sample digit (pixel and higher sample digits), and
+    /// `π_d` of those higher sample digits: samples are drawn in order, so only the lowest
+    /// digit changes from one sample to the next, three times in four.
+    mid_tag: u64,
+    mid: u64,
+}
+
+const EMPTY_MEMO: Memo = Memo {
+    pixel: u64::MAX,
+    dim: 0,
+    key: 0,
+    prefix: 0,
+    mid_tag: u64::MAX,
+    mid: 0,
+};
 
 /// Entries of [`ZSobol::memo`] (a power of two).
 const MEMO: usize = 128;
@@ -124,8 +149,7 @@ impl ZSobol {
             digits: log2_res + log2_spp.div_ceil(2),
             morton_index: 0,
             dimension: 0,
-            memo: Box::new([(u64::MAX, 0); MEMO]),
-            memo_pixel: u64::MAX,
+            memo: Box::new([EMPTY_MEMO; MEMO]),
         }
     }
 
@@ -135,21 +159,42 @@ impl ZSobol {
         mix64(self.seed ^ (dim as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
     }
 
-    /// `π_d` of the current Morton index, for dimension `dim` with `key` (module doc).
+    /// The key of dimension `dim` and `π_d` of the current Morton index (module doc), with the
+    /// digits above the lowest taken from [`ZSobol::memo`] when they are unchanged.
     #[inline]
-    fn sample_index(&mut self, dim: u32, key: u64) -> u64 {
+    fn sample_index(&mut self, dim: u32) -> (u64, u64) {
         // The sample digits are the lowest ⌈log2 spp / 2⌉ (the lowest a single bit when log2 spp
         // is odd); the pixel digits above them start at bit log2 spp.
         let sample_digits = self.log2_spp.div_ceil(2);
-        let slot = &mut self.memo[dim as usize & (MEMO - 1)];
-        let prefix = if slot.0 == dim as u64 {
-            slot.1
+        let low_digits = sample_digits.min(1);
+        let low_bits = if low_digits == 0 {
+            0
         } else {
-            let p = self.permute_digits(key as u32, sample_digits, self.digits);
-            self.memo[dim as usize & (MEMO - 1)] = (dim as u64, p);
-            p
+            2 - (self.log2_spp & 1)
         };
-        prefix | self.permute_digits(key as u32, 0, sample_digits)
+        let m = self.morton_index;
+        let pixel = m.checked_shr(self.log2_spp).unwrap_or(0);
+        let mid_tag = m >> low_bits;
+        let slot = dim as usize & (MEMO - 1);
+        let mut e = self.memo[slot];
+        if e.pixel != pixel || e.dim != dim {
+            let key = self.key(dim);
+            e = Memo {
+                pixel,
+                dim,
+                key,
+                prefix: self.permute_digits(key as u32, sample_digits, self.digits),
+                mid_tag: u64::MAX,
+                mid: 0,
+            };
+        }
+        if e.mid_tag != mid_tag {
+            e.mid_tag = mid_tag;
+            e.mid = self.permute_digits(e.key as u32, low_digits, sample_digits);
+        }
+        self.memo[slot] = e;
+        let low = self.permute_digits(e.key as u32, 0, low_digits);
+        (e.key, e.prefix | e.mid | low)
     }
 
     /// The digits `lo..hi` of the current Morton index, each permuted as `π` permutes it (by a
@@ -212,10 +257,6 @@ impl Sampler for ZSobol {
     #[inline]
     fn start_pixel_sample(&mut self, pixel: UVec2, index: u32) {
         let morton = morton2(pixel.x, pixel.y);
-        if morton != self.memo_pixel {
-            self.memo.fill((u64::MAX, 0));
-            self.memo_pixel = morton;
-        }
         self.morton_index = (morton << self.log2_spp) | index as u64;
         self.dimension = 0;
     }
@@ -227,20 +268,21 @@ impl Sampler for ZSobol {
 
     #[inline]
     fn next_1d(&mut self) -> f32 {
-        let (dim, key) = (self.dimension, self.key(self.dimension));
+        let dim = self.dimension;
         self.dimension = dim.wrapping_add(1);
-        let x = sobol::MATRICES.sample_bits(self.sample_index(dim, key), 0);
-        sobol::to_unit_f32(sobol::nested_uniform_scramble(x, key as u32))
+        let (key, i) = self.sample_index(dim);
+        let xr = sobol::MATRICES.sample_bits_reversed(i, 0);
+        sobol::to_unit_f32(sobol::owen_scramble_reversed(xr, key as u32))
     }
 
     #[inline]
     fn next_2d(&mut self) -> Vec2 {
-        let (dim, key) = (self.dimension, self.key(self.dimension));
+        let dim = self.dimension;
         self.dimension = dim.wrapping_add(2);
-        let i = self.sample_index(dim, key);
+        let (key, i) = self.sample_index(dim);
         let m = &sobol::MATRICES;
-        let x = sobol::nested_uniform_scramble(m.sample_bits(i, 0), key as u32);
-        let y = sobol::nested_uniform_scramble(m.sample_bits(i, 1), (key >> 32) as u32);
+        let x = sobol::owen_scramble_reversed(m.sample_bits_reversed(i, 0), key as u32);
+        let y = sobol::owen_scramble_reversed(m.sample_bits_reversed(i, 1), (key >> 32) as u32);
         Vec2::new(sobol::to_unit_f32(x), sobol::to_unit_f32(y))
     }
 }
@@ -457,13 +499,12 @@ mod tests {
         for spp in [6u32, u32::MAX] {
             let mut s = ZSobol::new(1, spp, 8, 8);
             let mut seen = std::collections::HashSet::new();
-            let key = s.key(4);
             for y in 0..8 {
                 for x in 0..8 {
                     for i in 0..6 {
                         s.start_pixel_sample(UVec2::new(x, y), i);
                         assert!(
-                            seen.insert(s.sample_index(4, key)),
+                            seen.insert(s.sample_index(4).1),
                             "spp {spp}: ({x},{y}) {i}"
                         );
                     }
