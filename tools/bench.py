@@ -109,6 +109,8 @@ class Bench:
     def neumann_point(self, scene: Path, spp: int, rep: int, ref: np.ndarray, extra: list[str],
                       sampler: str):
         out = self.tmp / "n.exr"
+        # A sequence frame (--frames) refuses to replace a file that is not one of its frames.
+        out.unlink(missing_ok=True)
         cmd = [self.a.neumann, "render", str(scene), "--spp", str(spp), "--seed",
                str(SEED_BASE + rep), "-o", str(out)] + extra
         if sampler != "scene":
@@ -218,6 +220,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "validation" / "bench")
     ap.add_argument("--neumann", default=str(REPO / "target" / "release" / "neumann"))
     ap.add_argument("--quick", action="store_true", help="cornell_box, ladder 4,16, 1 repeat, temp dir")
+    ap.add_argument("--reuse-csv", action="store_true",
+                    help="take a scene's points from its CSV in --out when there is one (a run "
+                         "of the same build that stopped early); Mitsuba's JIT is re-measured")
     a = ap.parse_args(argv)
     if a.quick:
         a.scenes = a.scenes or ["cornell_box"]
@@ -259,13 +264,18 @@ def main(argv=None) -> int:
         H, W = conv.height, conv.width
         rows, jit = [], {}
         msc, per_spp = {}, {}
+        reused = a.reuse_csv and (a.out / f"{name}.csv").exists()
+        if reused:
+            with open(a.out / f"{name}.csv", newline="") as f:
+                rows = list(csv.DictReader(f))
+            print(f"{name}: {len(rows)} points reused from {a.out / (name + '.csv')}", flush=True)
         if not neumann_only:
             for s in samplers:
                 sc, t_load = bench.mitsuba_scene(conv, s, ladder[0])
                 _, t_first = bench.mitsuba_render(sc, ladder[0], 0)
                 jit[s] = t_load + t_first
                 msc[s] = sc
-        for spp in (ladder_alone if neumann_only else ladder):
+        for spp in ([] if reused else ladder_alone if neumann_only else ladder):
             for rep in range(a.repeats):
                 out_args = []
                 if frame is not None:
@@ -300,7 +310,8 @@ def main(argv=None) -> int:
             w.writerows(rows)
         curves = summarize(rows)
         chart(a.out / f"{name}.png", name, curves, floor)
-        entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {}}
+        entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {},
+                 "reused": reused}
         for k, pts in curves.items():
             tp = [(p[1], p[2]) for p in pts]
             (t2, x2), (t3, x3) = time_to(tp, 1e-2), time_to(tp, 1e-3)
@@ -382,6 +393,9 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
         if e["jit"]:
             lines += ["", "Mitsuba load + JIT (first render, excluded): " +
                       ", ".join(f"{s} {t:.2f} s" for s, t in e["jit"].items()) + "."]
+        if e.get("reused"):
+            lines += ["", "Points from an earlier invocation of the same build (`--reuse-csv`); "
+                      "the JIT times above re-measured in this one."]
         lines.append("")
     # The scaling study (tools/scaling.py) writes its section beside; embed it when present.
     scaling = out / "scaling.md"
