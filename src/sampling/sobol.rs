@@ -100,6 +100,19 @@ static DIM1_BYTES_REVERSED: [[u32; 256]; 8] = {
     t
 };
 
+/// `⊕_b tables[b][byte b of index]`: a matrix product by byte tables. The high bytes of a zsobol
+/// index are zero unless the film and spp are huge, so they are skipped then.
+#[inline]
+fn xor_of_bytes(index: u64, tables: &[[u32; 256]; 8]) -> u32 {
+    let b = index.to_le_bytes();
+    let used = if index >> 32 == 0 { 4 } else { 8 };
+    let mut v = 0;
+    for (k, t) in tables[..used].iter().enumerate() {
+        v ^= t[b[k] as usize];
+    }
+    v
+}
+
 impl Matrices {
     const fn new() -> Self {
         let mut columns = [[0u32; INDEX_BITS]; DIMENSIONS];
@@ -151,15 +164,7 @@ impl Matrices {
     pub fn sample_bits_reversed(&self, index: u64, dim: usize) -> u32 {
         match dim {
             0 => index as u32,
-            1 => {
-                let b = index.to_le_bytes();
-                let used = if index >> 32 == 0 { 4 } else { 8 };
-                let mut v = 0;
-                for (k, t) in DIM1_BYTES_REVERSED[..used].iter().enumerate() {
-                    v ^= t[b[k] as usize];
-                }
-                v
-            }
+            1 => xor_of_bytes(index, &DIM1_BYTES_REVERSED),
             _ => self.sample_bits(index, dim).reverse_bits(),
         }
     }
@@ -172,14 +177,7 @@ impl Matrices {
             return (index as u32).reverse_bits();
         }
         if dim == 1 {
-            let b = index.to_le_bytes();
-            // The high bytes of a zsobol index are zero unless the film and spp are huge.
-            let used = if index >> 32 == 0 { 4 } else { 8 };
-            let mut v = 0;
-            for (k, t) in DIM1_BYTES[..used].iter().enumerate() {
-                v ^= t[b[k] as usize];
-            }
-            return v;
+            return xor_of_bytes(index, &DIM1_BYTES);
         }
         let c = &self.columns[dim];
         let (mut v, mut i) = (0u32, index);

@@ -503,10 +503,7 @@ mod tests {
                 for x in 0..8 {
                     for i in 0..6 {
                         s.start_pixel_sample(UVec2::new(x, y), i);
-                        assert!(
-                            seen.insert(s.sample_index(4).1),
-                            "spp {spp}: ({x},{y}) {i}"
-                        );
+                        assert!(seen.insert(s.sample_index(4).1), "spp {spp}: ({x},{y}) {i}");
                     }
                 }
             }
