@@ -771,11 +771,17 @@ impl Bvh {
             slots: 0,
         };
         let root = flatten(&tree, &mut nodes, 0, &mut stats, &kinds, &mut slots);
-        // Slot s of the packed arrays: the build-order primitive it holds, if not padding.
+        // The leaf of each packet (leaves start at packets): a table, since a binary search per
+        // slot made the build of 10M triangles 40 % slower.
         let leaves = &slots.leaves;
+        let mut packet_leaf = vec![0u32; slots.slots / LANES];
+        for (l, &(_, count, start)) in leaves.iter().enumerate() {
+            let q = start as usize / LANES;
+            packet_leaf[q..q + (count as usize).div_ceil(LANES)].fill(l as u32);
+        }
+        // Slot s of the packed arrays: the build-order primitive it holds, if not padding.
         let source = |s: usize| -> Option<&Prim> {
-            let l = leaves.partition_point(|&(_, _, start)| start as usize <= s) - 1;
-            let (first, count, start) = leaves[l];
+            let (first, count, start) = leaves[packet_leaf[s / LANES] as usize];
             let k = s - start as usize;
             (k < count as usize).then(|| &prims[refs[first as usize + k].id() as usize])
         };
