@@ -15,16 +15,20 @@
 //! leaf of `count & !MIXED` primitives starting at `index` in the leaf-ordered primitive
 //! arrays. Unused slots hold an inverted (empty) box that no ray hits. Boxes are tested four at
 //! a time with SSE (glam `Vec4`). Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
-//! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats), each
-//! leaf starting at a packet: a triangle leaf is tested 4 triangles at a time
+//! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats); a leaf
+//! of up to 4 primitives shares a packet with the leaves before it when it fits in the packet's
+//! free lanes, any other leaf starts a packet. A triangle leaf is tested 4 triangles at a time,
+//! lanes outside the leaf masked
 //! ([`TriRay::prefilter4`], the scalar watertight test's own arithmetic lane by lane, so the
 //! hits are bit-identical to testing one triangle at a time, in the same order). ids live in a
 //! side array read once per ray, prefetched at each hit.
 //!
 //! Packets against one triangle at a time (interleaved A/B of whole renders, paths/s):
-//! torus_knot 1.079 (95 % 1.057–1.100), cornell_box 1.010 (0.991–1.030). The cost is padding:
-//! leaves average about 2.3 triangles on the knot, so slots are about 1.7× the primitives
-//! (+7 % peak RSS on torus_knot). An SAH that prices a leaf by packets (⌈n/4⌉) makes fuller
+//! torus_knot 1.079 (95 % 1.057–1.100), cornell_box 1.010 (0.991–1.030). Leaves average about
+//! 2 triangles on large meshes: with every leaf starting a packet, slots were 2.2× the
+//! triangles on a 4.3M-triangle mesh (peak RSS 1.27×, build slower from the extra page
+//! faults); sharing packets between small leaves brings RSS back to 0.99× the one-triangle
+//! layout at the same trace speed (torus_knot 1.006, 0.990–1.022). An SAH that prices a leaf by packets (⌈n/4⌉) makes fuller
 //! leaves and less padding, but traced 0.91× on cornell_box (bigger leaves, less culling) and
 //! 1.02× on the knot: not kept.
 //!
@@ -459,7 +463,8 @@ fn build_rec(refs: &mut [Ref], first: u32, bounds: Aabb, depth: u32, bp: &BuildP
 /// Depth-first flattening into 4-wide nodes; returns the node as a child reference
 /// `(index, count)`.
 /// Where [`flatten`] puts each leaf: `(first, count)` in the build's order, and its first slot
-/// in the packed arrays (a multiple of [`LANES`]; increasing in flattening order).
+/// in the packed arrays (increasing in flattening order; a multiple of [`LANES`] unless the leaf
+/// shares a packet with the leaves before it).
 struct LeafSlots {
     leaves: Vec<(u32, u32, u32)>,
     slots: usize,
@@ -480,8 +485,18 @@ fn flatten(
             st.max_leaf_size = st.max_leaf_size.max(*count);
             let range = *first as usize..(*first + *count) as usize;
             let mixed = kinds[range].iter().any(|&k| k as u32 != KIND_TRIANGLE);
-            let start = out.slots;
-            out.slots += (*count as usize).div_ceil(LANES) * LANES;
+            // A leaf of at most LANES primitives shares the current packet if it fits in its
+            // free lanes; any other leaf starts a packet. Traversal masks the lanes outside the
+            // leaf, so sharing changes no hit, only the padding (leaves average ~2 primitives
+            // on large meshes: packets per leaf would double the slots).
+            let n = *count as usize;
+            let used = out.slots % LANES;
+            let start = if used != 0 && n <= LANES && used + n <= LANES {
+                out.slots
+            } else {
+                out.slots.next_multiple_of(LANES)
+            };
+            out.slots = start + n;
             assert!(out.slots < 1 << 32, "more than 2³² BVH slots");
             out.leaves.push((*first, *count, start as u32));
             (start as u32, *count | if mixed { MIXED } else { 0 })
@@ -771,35 +786,42 @@ impl Bvh {
             slots: 0,
         };
         let root = flatten(&tree, &mut nodes, 0, &mut stats, &kinds, &mut slots);
-        // The leaf of each packet (leaves start at packets): a table, since a binary search per
-        // slot made the build of 10M triangles 40 % slower.
-        let leaves = &slots.leaves;
-        let mut packet_leaf = vec![0u32; slots.slots / LANES];
-        for (l, &(_, count, start)) in leaves.iter().enumerate() {
-            let q = start as usize / LANES;
-            packet_leaf[q..q + (count as usize).div_ceil(LANES)].fill(l as u32);
-        }
-        // Slot s of the packed arrays: the build-order primitive it holds, if not padding.
-        let source = |s: usize| -> Option<&Prim> {
-            let (first, count, start) = leaves[packet_leaf[s / LANES] as usize];
-            let k = s - start as usize;
-            (k < count as usize).then(|| &prims[refs[first as usize + k].id() as usize])
-        };
-        let mut packets = vec![Packet::PAD; slots.slots / LANES];
-        packets.par_iter_mut().enumerate().for_each(|(q, pk)| {
-            for k in 0..LANES {
-                if let Some(p) = source(LANES * q + k) {
-                    pk.set_lane(k, &PrimGeom { p: [p.a, p.b, p.c] });
-                }
+        let n_slots = slots.slots.next_multiple_of(LANES);
+        // Slot s of the packed arrays: the build-order index of the primitive it holds, or
+        // u32::MAX for padding. Filled in one sequential pass over the leaves.
+        let mut source = vec![u32::MAX; n_slots];
+        for &(first, count, start) in &slots.leaves {
+            let start = start as usize;
+            for (k, s) in source[start..start + count as usize].iter_mut().enumerate() {
+                *s = first + k as u32;
             }
-        });
-        let (ids, kinds): (Vec<(u32, u32)>, Vec<u8>) = (0..slots.slots)
+        }
+        let prim_at = |s: usize| -> Option<&Prim> {
+            let i = *source.get(s)?;
+            (i != u32::MAX).then(|| &prims[refs[i as usize].id() as usize])
+        };
+        // Collected in parallel, so each thread first-touches the pages it fills.
+        let packets: Vec<Packet> = (0..n_slots / LANES)
             .into_par_iter()
-            .map(|s| match source(s) {
-                Some(p) => ((p.shape, p.index), p.kind as u8),
-                None => ((u32::MAX, u32::MAX), KIND_TRIANGLE as u8),
+            .map(|q| {
+                let mut pk = Packet::PAD;
+                for k in 0..LANES {
+                    if let Some(p) = prim_at(LANES * q + k) {
+                        pk.set_lane(k, &PrimGeom { p: [p.a, p.b, p.c] });
+                    }
+                }
+                pk
             })
-            .unzip();
+            .collect();
+        let ids: Vec<(u32, u32)> = (0..n_slots)
+            .into_par_iter()
+            .map(|s| prim_at(s).map_or((u32::MAX, u32::MAX), |p| (p.shape, p.index)))
+            .collect();
+        let kinds: Vec<u8> = (0..n_slots)
+            .into_par_iter()
+            .map(|s| prim_at(s).map_or(KIND_TRIANGLE as u8, |p| p.kind as u8))
+            .collect();
+        drop(source);
         stats.sah_cost = sah_cost(&tree, bounds, bp.traversal_cost);
         // Freeing ~N/2 boxed nodes takes a while: do it off the caller's critical path.
         rayon::spawn(move || drop(tree));
@@ -1000,13 +1022,15 @@ impl Bvh {
                     };
                 }
                 if count & MIXED == 0 {
-                    for q in 0..n.div_ceil(LANES) {
-                        let pk = &packets[first / LANES + q];
-                        let valid = if LANES * (q + 1) <= n {
-                            (1 << LANES) - 1
-                        } else {
-                            (1 << (n - LANES * q)) - 1
-                        };
+                    // The leaf holds lanes o..o + n from the packet of slot `base` on: a leaf
+                    // may share its packet with others (see `flatten`), whose lanes are masked.
+                    let o = first % LANES;
+                    let base = first - o;
+                    for q in 0..(o + n).div_ceil(LANES) {
+                        let pk = &packets[base / LANES + q];
+                        let lo = o.saturating_sub(LANES * q);
+                        let hi = (o + n - LANES * q).min(LANES);
+                        let valid = ((1 << hi) - 1) & !((1 << lo) - 1);
                         let quad = r.tri.prefilter4(&pk.p, closest, valid);
                         let mut lanes = quad.candidates | quad.exact_zero;
                         while lanes != 0 {
@@ -1019,7 +1043,7 @@ impl Bvh {
                             } else {
                                 r.tri.finish4(&quad, k, closest, g)
                             };
-                            accept!(first + LANES * q + k, h);
+                            accept!(base + LANES * q + k, h);
                         }
                     }
                 } else {
