@@ -78,6 +78,14 @@ struct RenderArgs {
     /// (with zsobol the samples are correlated, and a warning says so).
     #[arg(long)]
     variance: bool,
+    /// Render one pixel only, on one thread, and print each of its samples (wavelengths and
+    /// radiance): a NaN a render reports can be replayed under a debugger, as pbrt's --pixel.
+    /// Writes an image only with -o (the rest of it black).
+    #[arg(long, value_name = "X,Y")]
+    pixel: Option<String>,
+    /// With --pixel: only this sample (0-based index, as a render's NaN warning lists it).
+    #[arg(long, value_name = "N", requires = "pixel")]
+    sample: Option<u32>,
     /// Exposure multiplier for the PNG preview.
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
@@ -175,6 +183,13 @@ fn render_default() -> Result<(), Failure> {
     let desc = scene::parse_str(DEFAULT_SCENE, file).map_err(Failure::user)?;
     let settings = RenderSettings::from_desc(&desc, file).map_err(Failure::user)?;
     let sc = scene::build(&desc, file, Path::new(".")).map_err(Failure::user)?;
+    use app::outputs::Named;
+    let (exr, png) = (Path::new("render.exr"), Path::new("render.png"));
+    app::outputs::check(
+        &[],
+        &[Named::new("render.exr", exr), Named::new("render.png", png)],
+    )
+    .map_err(Failure::user)?;
     eprintln!("neumann: rendering the default scene to render.exr and render.png");
     let out = render(&sc, &settings, &progress_bar::Bar::default());
     report(&out);
@@ -189,12 +204,8 @@ fn render_default() -> Result<(), Failure> {
         metadata: info.metadata(),
         ..Default::default()
     };
-    out.film
-        .write_exr("render.exr", &opts)
-        .map_err(Failure::user)?;
-    out.film
-        .write_png("render.png", 1.0)
-        .map_err(Failure::user)?;
+    out.film.write_exr(exr, &opts).map_err(Failure::user)?;
+    out.film.write_png(png, 1.0).map_err(Failure::user)?;
     Ok(())
 }
 
@@ -207,12 +218,27 @@ fn report(out: &neumann::render::RenderOutput) {
         s.paths as f64 / out.seconds / 1e6,
         (s.rays + s.shadow_rays) as f64 / out.seconds / 1e6
     );
-    if out.film.nonfinite_count() > 0 {
-        eprintln!(
-            "neumann: warning: {} samples were NaN or infinite and were dropped",
-            out.film.nonfinite_count()
-        );
+    warn_nonfinite(out, "");
+}
+
+/// The warning for samples the film dropped, with the first few to replay (`--pixel`).
+fn warn_nonfinite(out: &RenderOutput, what: &str) {
+    let n = out.film.nonfinite_count();
+    if n == 0 {
+        return;
     }
+    let first: Vec<String> = (out.nonfinite_samples.iter())
+        .map(|p| format!("({}, {}) #{}", p.x, p.y, p.sample))
+        .collect();
+    let rays = match out.stats.nonfinite_rays {
+        0 => String::new(),
+        r => format!(" ({r} of them from rays with a non-finite origin or direction)"),
+    };
+    eprintln!(
+        "neumann: warning: {what}{n} samples were NaN or infinite and were dropped{rays}; first \
+         (pixel x, y) #sample: {}; replay one with --pixel X,Y --sample N",
+        first.join(", ")
+    );
 }
 
 fn run_render(a: &RenderArgs) -> Result<(), Failure> {
@@ -226,8 +252,26 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     if a.spp == Some(0) {
         return Err(Failure::user("--spp must be >= 1"));
     }
-    if a.threads == Some(0) {
-        return Err(Failure::user("--threads must be >= 1"));
+    if let Some(t) = a.time_budget
+        && t > app::limits::MAX_TIME_BUDGET
+    {
+        return Err(Failure::user(format!(
+            "--time-budget must be at most {:e} seconds (ten years), got {t:e}",
+            app::limits::MAX_TIME_BUDGET
+        )));
+    }
+    if let Some(t) = a.threads
+        && !(1..=app::limits::MAX_THREADS).contains(&t)
+    {
+        return Err(Failure::user(format!(
+            "--threads must be in [1, {}], got {t}",
+            app::limits::MAX_THREADS
+        )));
+    }
+    if a.variance && a.spp == Some(1) && a.time_budget.is_none() {
+        return Err(Failure::user(
+            "--variance needs --spp 2 or more: the spread of one sample per pixel is undefined",
+        ));
     }
     if a.spectral_bands > 470 {
         return Err(Failure::user(format!(
@@ -279,6 +323,13 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         spectral_bands: a.spectral_bands,
         ..settings
     };
+    if a.variance && opts.spp < 2 {
+        return Err(Failure::user(format!(
+            "--variance needs 2 or more samples per pixel: {} renders 1 \
+             (sensor.sampler.sample_count); give --spp",
+            a.scene.display()
+        )));
+    }
     if a.variance && !opts.sampler.has_independent_samples() {
         // The spread of correlated samples is not the variance of their mean (sampling::zsobol).
         eprintln!(
@@ -288,6 +339,27 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             opts.sampler.name()
         );
     }
+    let film = neumann::film::FilmOptions {
+        width: sc.camera.width,
+        height: sc.camera.height,
+        filter: opts.filter,
+        spectral_bands: opts.spectral_bands,
+    };
+    let bytes = neumann::film::Film::peak_bytes(&film, &exr_options(a));
+    app::limits::check_memory(
+        &format!(
+            "{}: the {}×{} film{}",
+            a.scene.display(),
+            film.width,
+            film.height,
+            match opts.spectral_bands {
+                0 => String::new(),
+                n => format!(" with {n} spectral bands"),
+            }
+        ),
+        bytes,
+    )
+    .map_err(Failure::user)?;
     let pool = match a.threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -297,12 +369,23 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         ),
         None => None,
     };
+    let mut inputs = vec![a.scene.clone()];
+    inputs.extend(app::outputs::scene_inputs(&a.scene));
     let job = RenderJob {
         args: a,
+        inputs,
         scene: &sc,
         settings: opts,
         pool,
     };
+    if let Some(p) = &a.pixel {
+        // Of an animated scene, frame 0 or the first frame of --frames.
+        let settings = RenderSettings {
+            frame: range.map_or(0, |r| r.start),
+            ..job.settings.clone()
+        };
+        return job.replay_pixel(p, &settings);
+    }
     let Some(anim) = job.settings.animation else {
         if range.is_some() {
             return Err(Failure::user(format!(
@@ -315,10 +398,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             .output
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("{stem}.exr")));
-        check_output_dir(&output)?;
-        if let Some(p) = &a.preview {
-            check_output_dir(p)?;
-        }
+        job.check_outputs(&output, a.preview.as_deref())?;
         let bar = progress_bar::Bar::default();
         let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
         let out = job.render(&job.settings, progress);
@@ -352,10 +432,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         None => {
             // Frame 0 as a single image, written as `render` always writes (replacing a file).
             let (exr, preview) = (exr.path(0), preview.map(|p| p.path(0)));
-            check_output_dir(&exr)?;
-            if let Some(p) = &preview {
-                check_output_dir(p)?;
-            }
+            job.check_outputs(&exr, preview.as_deref())?;
             let bar = progress_bar::Bar::default();
             let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
             let out = job.render(&job.settings, progress);
@@ -369,6 +446,8 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
 /// writes their outputs.
 struct RenderJob<'a> {
     args: &'a RenderArgs,
+    /// The files the render reads (the scene file first, then its meshes): no output may be one.
+    inputs: Vec<PathBuf>,
     scene: &'a scene::Scene,
     /// The settings of frame 0 (a sequence sets `frame` for each).
     settings: RenderSettings,
@@ -376,6 +455,27 @@ struct RenderJob<'a> {
 }
 
 impl RenderJob<'_> {
+    /// Fail before rendering unless a frame's EXR and preview can be written
+    /// ([`app::outputs::check`]).
+    fn check_outputs(&self, exr: &Path, preview: Option<&Path>) -> Result<(), Failure> {
+        use app::outputs::Named;
+        let inputs: Vec<Named> = (self.inputs.iter().enumerate())
+            .map(|(i, p)| {
+                Named::new(
+                    if i == 0 {
+                        "the scene file"
+                    } else {
+                        "a mesh file"
+                    },
+                    p,
+                )
+            })
+            .collect();
+        let mut outputs = vec![Named::new("-o", exr)];
+        outputs.extend(preview.map(|p| Named::new("--preview", p)));
+        app::outputs::check(&inputs, &outputs).map_err(Failure::user)
+    }
+
     fn render(&self, settings: &RenderSettings, progress: &dyn Progress) -> RenderOutput {
         match &self.pool {
             Some(p) => p.install(|| render(self.scene, settings, progress)),
@@ -423,14 +523,81 @@ impl RenderJob<'_> {
 
     /// The channels the flags ask for (`--channels`, `--spectral-bands`, `--variance`).
     fn exr_options(&self) -> ExrOptions {
-        ExrOptions {
-            color: match self.args.channels {
-                Channels::Rgb => OutputColor::Rgb,
-                Channels::Xyz => OutputColor::Xyz,
-            },
-            spectral: self.args.spectral_bands > 0,
-            variance: self.args.variance,
-            metadata: Vec::new(),
+        exr_options(self.args)
+    }
+
+    /// `render --pixel X,Y [--sample N]`: that pixel's samples, printed, and written with -o.
+    fn replay_pixel(&self, arg: &str, settings: &RenderSettings) -> Result<(), Failure> {
+        let a = self.args;
+        let cam = &self.scene.camera;
+        let bad = || {
+            Failure::user(format!(
+                "--pixel must be X,Y with 0 <= X < {} and 0 <= Y < {} (the film), got `{arg}`",
+                cam.width, cam.height
+            ))
+        };
+        let (x, y) = arg.split_once(',').ok_or_else(bad)?;
+        let (x, y): (u32, u32) = (
+            x.trim().parse().map_err(|_| bad())?,
+            y.trim().parse().map_err(|_| bad())?,
+        );
+        if x >= cam.width || y >= cam.height {
+            return Err(bad());
+        }
+        if a.time_budget.is_some() {
+            return Err(Failure::user(
+                "--pixel replays a fixed number of samples: give --spp, not --time-budget",
+            ));
+        }
+        let spp = settings.spp;
+        let samples = match a.sample {
+            Some(n) if n >= spp => {
+                return Err(Failure::user(format!(
+                    "--sample must be below the render's {spp} samples per pixel, got {n}"
+                )));
+            }
+            Some(n) => (n, n + 1),
+            None => (0, spp),
+        };
+        if let Some(o) = &a.output {
+            self.check_outputs(o, a.preview.as_deref())?;
+        }
+        let pixel = neumann::geometry::UVec2::new(x, y);
+        let (out, records) = neumann::render::render_pixel(self.scene, settings, pixel, samples);
+        let (mut nonfinite, mut sum, mut kept) = (0, [0.0f64; 4], 0);
+        for r in &records {
+            let shown = a.sample.is_some() || !r.kept || records.len() <= 64;
+            if shown {
+                println!(
+                    "pixel ({x}, {y}) sample {}: λ = {:?} nm, pdf = {:?}, L = {:?}{}",
+                    r.sample,
+                    r.lambda,
+                    r.pdf,
+                    r.radiance,
+                    if r.kept {
+                        ""
+                    } else {
+                        "  <- non-finite, dropped"
+                    }
+                );
+            }
+            if r.kept {
+                kept += 1;
+                for (s, v) in sum.iter_mut().zip(r.radiance) {
+                    *s += v as f64;
+                }
+            } else {
+                nonfinite += 1;
+            }
+        }
+        let mean = sum.map(|s| s / kept.max(1) as f64);
+        println!(
+            "pixel ({x}, {y}): samples {}..{}, {nonfinite} non-finite, mean L over the kept {kept}: {mean:?}",
+            samples.0, samples.1
+        );
+        match &a.output {
+            Some(o) => self.write(&out, settings, o, a.preview.as_deref()),
+            None => Ok(()),
         }
     }
 
@@ -454,7 +621,10 @@ impl RenderJob<'_> {
     }
 
     /// Writes the preview (if asked for) and then the EXR, each atomically: the EXR comes last,
-    /// so a complete EXR means the frame's outputs are all written.
+    /// so a complete EXR means the frame's outputs are all written. A render is never lost to a
+    /// failed write: a preview that cannot be written does not stop the EXR, and an EXR that
+    /// cannot be written (disk full, a directory removed during the render) is saved under a
+    /// rescue name in the temporary directory, and the error says where.
     fn write(
         &self,
         out: &RenderOutput,
@@ -462,33 +632,46 @@ impl RenderJob<'_> {
         exr: &Path,
         preview: Option<&Path>,
     ) -> Result<(), Failure> {
-        if let Some(p) = preview {
-            out.film
-                .write_png(p, self.args.exposure)
-                .map_err(Failure::user)?;
+        let preview_error = preview.and_then(|p| out.film.write_png(p, self.args.exposure).err());
+        let meta = self.metadata(out, settings);
+        if let Err(e) = out.film.write_exr(exr, &meta) {
+            let name = exr
+                .file_name()
+                .map_or("render.exr".into(), |n| n.to_string_lossy());
+            let rescue =
+                std::env::temp_dir().join(format!("neumann-rescue-{}-{name}", std::process::id()));
+            let saved = out.film.write_exr(&rescue, &meta).is_ok()
+                || out.film.write_exr(&rescue, &self.exr_options()).is_ok();
+            return Err(Failure {
+                msg: if saved {
+                    format!("{e}; the render was saved to {} instead", rescue.display())
+                } else {
+                    format!("{e}; saving it to {} failed too", rescue.display())
+                },
+                code: 1,
+            });
         }
-        out.film
-            .write_exr(exr, &self.metadata(out, settings))
-            .map_err(Failure::user)
+        match preview_error {
+            Some(e) => Err(Failure {
+                msg: format!("{e} (the EXR {} was written)", exr.display()),
+                code: 1,
+            }),
+            None => Ok(()),
+        }
     }
 }
 
-/// Fail before rendering if an output cannot be written there.
-fn check_output_dir(p: &Path) -> Result<(), Failure> {
-    let dir = p
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::user(format!(
-            "{}: output directory does not exist",
-            p.display()
-        )));
+/// The channels the flags ask for (`--channels`, `--spectral-bands`, `--variance`).
+fn exr_options(a: &RenderArgs) -> ExrOptions {
+    ExrOptions {
+        color: match a.channels {
+            Channels::Rgb => OutputColor::Rgb,
+            Channels::Xyz => OutputColor::Xyz,
+        },
+        spectral: a.spectral_bands > 0,
+        variance: a.variance,
+        metadata: Vec::new(),
     }
-    if p.is_dir() {
-        return Err(Failure::user(format!("{}: is a directory", p.display())));
-    }
-    Ok(())
 }
 
 fn print_canonical(scene: &Path, at_time: Option<f32>) -> Result<(), Failure> {

@@ -874,7 +874,8 @@ impl Bvh {
     /// come back in registers, so the caller builds the [`PreliminaryIntersection`] inline.
     #[inline]
     pub(crate) fn intersect_raw(&self, ray: &Ray, t_max: f32) -> Option<RawHit> {
-        if self.ids.is_empty() {
+        // A non-finite ray hits nothing (its box tests would be NaN).
+        if self.ids.is_empty() || !ray.is_finite() || t_max.is_nan() {
             return None;
         }
         let r = RayCtx::new(ray.o, ray.d);
@@ -898,7 +899,7 @@ impl Bvh {
     /// Any hit with `0 < t < t_max` along `ray.o + t ray.d`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        if self.ids.is_empty() {
+        if self.ids.is_empty() || !ray.is_finite() || t_max.is_nan() {
             return false;
         }
         let r = RayCtx::new(ray.o, ray.d);

@@ -114,6 +114,40 @@ fn bvh_matches_brute_force_on_random_scenes() {
 }
 
 #[test]
+fn a_non_finite_ray_hits_nothing() {
+    // Overflowed camera or transform arithmetic gives such rays: no hit, no panic, in the
+    // static BVH and through the moving instances' path alike.
+    let geo = Aggregate::new(random_scene(7, 500));
+    let (nan, inf) = (f32::NAN, f32::INFINITY);
+    let origins = [
+        Vec3::new(nan, 0.0, 0.0),
+        Vec3::splat(inf),
+        Vec3::new(0.0, -inf, 0.0),
+    ];
+    let dirs = [
+        Vec3::new(0.0, 0.0, nan),
+        Vec3::new(inf, 0.0, 0.0),
+        Vec3::splat(nan),
+    ];
+    for (o, d) in origins
+        .iter()
+        .flat_map(|o| dirs.iter().map(move |d| (*o, *d)))
+    {
+        for (o, d) in [(o, Vec3::Z), (Vec3::ZERO, d), (o, d)] {
+            for t_max in [f32::INFINITY, 1.0, nan] {
+                let r = Ray::new(o, d);
+                assert!(geo.intersect(&r, t_max).is_none(), "{o} {d} {t_max}");
+                assert!(!geo.occluded(&r, t_max), "{o} {d} {t_max}");
+            }
+        }
+    }
+    // A finite ray with a NaN t_max hits nothing either, a finite one still hits.
+    let r = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::Z);
+    assert!(geo.intersect(&r, nan).is_none());
+    assert!(geo.intersect(&r, f32::INFINITY).is_some());
+}
+
+#[test]
 fn bvh_handles_degenerate_inputs() {
     // Empty scene.
     let geo = Aggregate::new(vec![]);

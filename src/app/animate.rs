@@ -6,6 +6,7 @@
 //! shrinks the linear image by area averaging, which keeps a README animation small.
 
 use super::frames::{FramePattern, FrameRange};
+use super::outputs::Named;
 use neumann::film::{Image, frame_keys, png_io};
 use std::path::PathBuf;
 
@@ -50,13 +51,16 @@ pub fn run(a: &AnimateArgs) -> Result<(), String> {
     if a.width == Some(0) {
         return Err("--width must be >= 1".into());
     }
-    super::super::check_output_dir(&a.output).map_err(|f| f.msg)?;
+    let paths: Vec<PathBuf> = range.frames().map(|f| pattern.path(f)).collect();
+    let inputs: Vec<Named> = (range.frames().zip(&paths))
+        .map(|(f, p)| Named::new(format!("frame {f}"), p))
+        .collect();
+    super::outputs::check(&inputs, &[Named::new("-o", &a.output)])?;
 
     let mut frames = Vec::with_capacity(range.len() as usize);
     let mut size = None;
     let mut fps = a.fps;
-    for f in range.frames() {
-        let path = pattern.path(f);
+    for (f, path) in range.frames().zip(paths.iter().cloned()) {
         if !path.is_file() {
             return Err(format!(
                 "{}: frame {f} is missing (render it with `neumann render SCENE --frames`)",

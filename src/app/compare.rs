@@ -1,5 +1,6 @@
 //! `neumann compare OURS.exr REF.exr`: the block test from the command line.
 
+use super::outputs::Named;
 use neumann::compare::{CompareOptions, compare_files, load_estimate, write_comparison_png};
 use std::path::PathBuf;
 
@@ -59,6 +60,20 @@ pub fn run(a: &CompareArgs) -> Result<bool, String> {
         }
         (None, None) => None,
     };
+    if let Some(png) = &a.png {
+        let mut inputs = vec![Named::new("OURS", &a.ours), Named::new("REF", &a.reference)];
+        inputs.extend(
+            ours_var
+                .as_deref()
+                .map(|p| Named::new("the variance of OURS", p)),
+        );
+        inputs.extend(
+            ref_var
+                .as_deref()
+                .map(|p| Named::new("the variance of REF", p)),
+        );
+        super::outputs::check(&inputs, &[Named::new("--png", png)])?;
+    }
     let report = compare_files(
         &a.ours,
         ours_var.as_deref(),

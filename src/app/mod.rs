@@ -5,6 +5,8 @@
 pub mod animate;
 pub mod compare;
 pub mod frames;
+pub mod limits;
+pub mod outputs;
 pub mod sequence;
 pub mod validate;
 

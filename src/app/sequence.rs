@@ -9,7 +9,7 @@
 
 use super::frames::{Existing, Expected, FramePattern, FrameRange, existing};
 use crate::progress_bar::{Sequence, hms};
-use crate::{Failure, RenderJob, check_output_dir};
+use crate::{Failure, RenderJob};
 use neumann::film::Image;
 use neumann::render::{Animation, RenderSettings};
 use std::path::PathBuf;
@@ -67,10 +67,7 @@ pub fn run(
             preview: preview.map(|p| p.path(number)),
             settings,
         };
-        check_output_dir(&f.exr)?;
-        if let Some(p) = &f.preview {
-            check_output_dir(p)?;
-        }
+        job.check_outputs(&f.exr, f.preview.as_deref())?;
         let expected = Expected {
             frame: number,
             width: cam.width as usize,
@@ -131,13 +128,7 @@ pub fn run(
             f.exr.display(),
             bar.summary()
         ));
-        if out.film.nonfinite_count() > 0 {
-            eprintln!(
-                "neumann: warning: frame {}: {} samples were NaN or infinite and were dropped",
-                f.number,
-                out.film.nonfinite_count()
-            );
-        }
+        crate::warn_nonfinite(&out, &format!("frame {}: ", f.number));
         if job.args.stats {
             eprintln!(
                 "neumann: stats: frame {}: paths {} rays {} shadow rays {}",

@@ -38,11 +38,43 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
         return Err("--replicates must be >= 2".into());
     }
     let (cases, without) = cases::list(&a.repo)?;
-    let mut outcomes = Vec::new();
-    for c in cases
-        .iter()
+    // Every scene asked for must exist and have a reference: a misspelt name is an error, not
+    // an empty run that passes.
+    for name in &a.scene {
+        if cases.iter().any(|c| &c.name == name) {
+            continue;
+        }
+        let scenes = a.repo.join("scenes");
+        return Err(if without.contains(name) {
+            format!(
+                "--scene {name}: {} has no Mitsuba reference in {} (make one with \
+                 tools/mitsuba_reference.py)",
+                scenes.join(format!("{name}.json")).display(),
+                a.repo.join("validation/references").display()
+            )
+        } else {
+            let all: Vec<&str> = (cases.iter().map(|c| c.name.as_str()))
+                .chain(without.iter().map(String::as_str))
+                .collect();
+            format!(
+                "--scene {name}: no scene {name}.json in {} (scenes: {})",
+                scenes.display(),
+                all.join(", ")
+            )
+        });
+    }
+    let selected: Vec<_> = (cases.iter())
         .filter(|c| a.scene.is_empty() || a.scene.contains(&c.name))
-    {
+        .collect();
+    if selected.is_empty() {
+        return Err(format!(
+            "no scene to validate: no scene in {} has a reference in {}",
+            a.repo.join("scenes").display(),
+            a.repo.join("validation/references").display()
+        ));
+    }
+    let mut outcomes = Vec::new();
+    for c in selected {
         eprintln!("neumann: validating {} ...", c.name);
         outcomes.push(match SamplerType::from(a.sampler) {
             SamplerType::Independent => cases::run(c, a.spp, 1.0)?,
@@ -50,10 +82,26 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
         });
     }
     println!("{}", cases::summary_table(&outcomes));
-    write_report(&a.repo, &outcomes, &without)?;
-    Ok(outcomes
-        .iter()
-        .all(|o| o.report.pass || o.case.pending.is_some()))
+    let full = a.scene.is_empty();
+    if full {
+        write_report(&a.repo, &outcomes, &without)?;
+    } else {
+        eprintln!(
+            "neumann: a partial run (--scene): {} is left as it was",
+            a.repo.join("validation/report.md").display()
+        );
+    }
+    // A scene without a reference is not validated, so a full run with one does not pass.
+    if full && !without.is_empty() {
+        eprintln!(
+            "neumann: not validated, no Mitsuba reference: {}",
+            without.join(", ")
+        );
+    }
+    Ok(
+        (outcomes.iter()).all(|o| o.report.pass || o.case.pending.is_some())
+            && (!full || without.is_empty()),
+    )
 }
 
 /// Write `validation/report.md` and `validation/report/<scene>.png`.
@@ -150,7 +198,7 @@ fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Result
     if !without.is_empty() {
         let _ = writeln!(
             md,
-            "## Scenes without a Mitsuba reference\n\n{}\n\nSee `validation/README.md` for how each is validated.",
+            "## Scenes without a Mitsuba reference (not validated: the run fails)\n\n{}\n\nSee `validation/README.md` for how references are made.",
             without
                 .iter()
                 .map(|s| format!("`{s}`"))
@@ -159,5 +207,5 @@ fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Result
         );
     }
     let path = repo.join("validation/report.md");
-    std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))
+    neumann::film::write_file_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())
 }

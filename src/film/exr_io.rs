@@ -190,8 +190,10 @@ pub(crate) fn write_image(path: &Path, img: &Image) -> Result<(), FilmError> {
         let k = text(key, "attribute name").map_err(err)?;
         let v = match value {
             MetaValue::Text(s) => {
-                let t = Text::new_or_none(s)
-                    .ok_or_else(|| err(format!("attribute `{key}` is not Latin-1 text")))?;
+                // Attribute values are byte strings to OpenEXR: stored as UTF-8 (what OpenEXR's
+                // tools and OpenImageIO read them as), so any text, a path in Cyrillic or CJK
+                // included, can be written.
+                let t = Text::from_slice_unchecked(s.as_bytes());
                 match key.as_str() {
                     "software" => {
                         attrs.software_name = Some(t);
@@ -233,6 +235,14 @@ pub(crate) fn write_image(path: &Path, img: &Image) -> Result<(), FilmError> {
     })
 }
 
+/// An attribute's text: UTF-8 if its bytes are, else Latin-1 (older writers).
+fn decode_text(t: &Text) -> String {
+    match std::str::from_utf8(t.bytes()) {
+        Ok(s) => s.to_string(),
+        Err(_) => t.bytes().iter().map(|&b| b as char).collect(),
+    }
+}
+
 /// Reads the first layer of an EXR file into an [`Image`].
 pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, FilmError> {
     let path = path.as_ref();
@@ -268,7 +278,7 @@ pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, FilmError> {
     ] {
         if let Some(v) = value {
             img.metadata
-                .push((key.into(), MetaValue::Text(v.to_string())));
+                .push((key.into(), MetaValue::Text(decode_text(v))));
         }
     }
     let mut other: Vec<(String, MetaValue)> = exr_img
@@ -278,7 +288,7 @@ pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, FilmError> {
         .chain(la.other.iter())
         .map(|(k, v)| {
             let v = match v {
-                AttributeValue::Text(t) => MetaValue::Text(t.to_string()),
+                AttributeValue::Text(t) => MetaValue::Text(decode_text(t)),
                 AttributeValue::I32(i) => MetaValue::I32(*i),
                 AttributeValue::F32(f) => MetaValue::F32(*f),
                 AttributeValue::F64(f) => MetaValue::F64(*f),

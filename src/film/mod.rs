@@ -67,6 +67,7 @@ pub mod filter;
 mod image;
 pub mod png_io;
 
+pub use atomic::{check_output, write_file_atomic};
 pub use color::{LUMINANCE, encode_srgb8, srgb_oetf, xyz_planes_to_srgb};
 pub use exr_io::{
     EMISSIVE_UNITS, SPECTRAL_LAYOUT_VERSION, parse_spectral_channel_name, read_exr,
@@ -431,6 +432,17 @@ impl Film {
         }
     }
 
+    /// Bytes a render at `options` holds at its peak, for the check before allocating: the film
+    /// (per pixel: RGB sums, their second moments, the weight and each spectral band, as f64),
+    /// the EXR's float32 planes of every channel `opts` asks for, and the preview's 8-bit RGB.
+    pub fn peak_bytes(options: &FilmOptions, opts: &ExrOptions) -> u64 {
+        let pixels = options.width as u64 * options.height as u64;
+        let stride = (HEAD + options.spectral_bands as usize) as u64;
+        let planes =
+            3 * (1 + opts.variance as u64) + opts.spectral as u64 * options.spectral_bands as u64;
+        pixels * (stride * 8 + planes * 4 + 3)
+    }
+
     pub fn width(&self) -> u32 {
         self.width
     }
@@ -765,7 +777,8 @@ impl FilmTile {
 
     /// Adds one camera sample generated in film pixel `pixel` at continuous film position `pos`
     /// (pixel (i, j) covers `[i, i+1) × [j, j+1)`), carrying radiance `l` at wavelengths `wl`.
-    /// `pixel` must lie in the tile's rect. Non-finite samples are dropped and counted.
+    /// `pixel` must lie in the tile's rect. Non-finite samples are dropped and counted; returns
+    /// whether the sample was kept.
     #[inline]
     pub fn add_sample(
         &mut self,
@@ -773,7 +786,7 @@ impl FilmTile {
         pos: Vec2,
         wl: &SampledWavelengths,
         l: SampledSpectrum,
-    ) {
+    ) -> bool {
         debug_assert!(
             pixel.x >= self.rect.x0
                 && pixel.x < self.rect.x1
@@ -784,7 +797,7 @@ impl FilmTile {
         );
         let Some(v) = SampleValue::new(&self.splat, wl, l) else {
             self.nonfinite += 1;
-            return;
+            return false;
         };
         self.samples += 1;
         let s = self.splat.stride;
@@ -799,6 +812,7 @@ impl FilmTile {
             }
             Filter::Gaussian { .. } => self.splat_gaussian(&v, pos),
         }
+        true
     }
 
     #[inline]

@@ -18,6 +18,12 @@ pub struct Ray {
 }
 
 impl Ray {
+    /// Origin and direction finite (a ray from overflowed camera or transform arithmetic is not:
+    /// traversal reports no hit for it, and the integrator drops its sample as non-finite).
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.o.is_finite() && self.d.is_finite()
+    }
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
         Self { o, d, time: 0.0 }

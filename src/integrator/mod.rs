@@ -25,6 +25,9 @@ pub struct Stats {
     pub shadow_rays: u64,
     /// Camera samples (paths).
     pub paths: u64,
+    /// Rays with a non-finite origin or direction (overflowed arithmetic): not traced, their
+    /// samples dropped as non-finite.
+    pub nonfinite_rays: u64,
 }
 
 impl std::ops::AddAssign for Stats {
@@ -32,6 +35,7 @@ impl std::ops::AddAssign for Stats {
         self.rays += o.rays;
         self.shadow_rays += o.shadow_rays;
         self.paths += o.paths;
+        self.nonfinite_rays += o.nonfinite_rays;
     }
 }
 

@@ -126,6 +126,11 @@ impl PathIntegrator {
         let mut l = SampledSpectrum::ZERO;
 
         loop {
+            if !st.ray.is_finite() {
+                // Overflowed arithmetic upstream: the sample is lost, counted, not traced.
+                stats.nonfinite_rays += 1;
+                return SampledSpectrum::splat(f32::NAN);
+            }
             stats.rays += 1;
             let skip_emission = std::mem::take(&mut st.skip_emission);
             let Some(its) = scene.aggregate.intersect(&st.ray, st.t_max) else {

@@ -14,13 +14,13 @@ pub use settings::{RenderSettings, SamplerType};
 
 use crate::camera::Camera;
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
-use crate::geometry::UVec2;
+use crate::geometry::{UVec2, Vec2};
 use crate::integrator::{PathIntegrator, Stats};
 use crate::sampling::{Independent, Sampler, ZSobol};
 use crate::scene::{Scene, SceneError};
-use crate::spectrum::SampledWavelengths;
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Tile edge in pixels.
@@ -32,6 +32,32 @@ pub struct RenderOutput {
     pub spp: u32,
     pub stats: Stats,
     pub seconds: f64,
+    /// The first [`FIRST_NONFINITE`] samples the film dropped as NaN or infinite, in pixel order
+    /// (row, column, sample index): what `render --pixel X,Y --sample N` replays.
+    pub nonfinite_samples: Vec<PixelSample>,
+    /// Stopped by [`request_stop`] before reaching its spp or budget (the film holds `spp`
+    /// complete samples per pixel).
+    pub interrupted: bool,
+}
+
+/// One camera sample: its pixel and sample index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct PixelSample {
+    pub y: u32,
+    pub x: u32,
+    pub sample: u32,
+}
+
+/// How many dropped samples a render lists.
+pub const FIRST_NONFINITE: usize = 8;
+
+/// Keeps the first [`FIRST_NONFINITE`] of `lists` in pixel order: the same whatever the
+/// thread count, since each tile's list is its first ones in that order.
+fn first_nonfinite(lists: impl IntoIterator<Item = Vec<PixelSample>>) -> Vec<PixelSample> {
+    let mut all: Vec<PixelSample> = lists.into_iter().flatten().collect();
+    all.sort_unstable();
+    all.truncate(FIRST_NONFINITE);
+    all
 }
 
 /// Render one pass: samples `[s0, s1)` of every pixel, through `camera` (the scene's, or a copy
@@ -43,14 +69,18 @@ fn render_pass(
     film: &Film,
     (s0, s1): (u32, u32),
     progress: &Meter,
-) -> (Vec<FilmTile>, Stats) {
+) -> Option<(Vec<FilmTile>, Stats, Vec<PixelSample>)> {
     use rayon::prelude::*;
     let rects: Vec<TileRect> = film.tile_rects(TILE_SIZE);
-    let results: Vec<(FilmTile, Stats)> = rects
+    let results: Vec<(FilmTile, Stats, Vec<PixelSample>)> = rects
         .par_iter()
         .map(|r| {
+            if stop_requested() {
+                return None;
+            }
             let mut tile = film.tile(r.x0, r.y0, r.x1, r.y1);
             let mut stats = Stats::default();
+            let mut bad = Vec::new();
             let (seed, integrator) = (settings.sample_seed(), &settings.integrator);
             let samples = (s0, s1);
             match settings.sampler {
@@ -64,6 +94,7 @@ fn render_pass(
                         &mut tile,
                         samples,
                         &mut stats,
+                        &mut bad,
                     );
                 }
                 SamplerType::ZSobol => {
@@ -78,22 +109,28 @@ fn render_pass(
                         &mut tile,
                         samples,
                         &mut stats,
+                        &mut bad,
                     );
                 }
             }
+            if stop_requested() {
+                return None;
+            }
             progress.tile_done(stats.rays + stats.shadow_rays);
-            (tile, stats)
+            Some((tile, stats, bad))
         })
-        .collect();
+        .collect::<Option<_>>()?;
     let mut total = Stats::default();
+    let mut bad = Vec::new();
     let tiles = results
         .into_iter()
-        .map(|(t, s)| {
+        .map(|(t, s, b)| {
             total += s;
+            bad.push(b);
             t
         })
         .collect();
-    (tiles, total)
+    Some((tiles, total, first_nonfinite(bad)))
 }
 
 /// Samples `[s0, s1)` of every pixel of `tile`.
@@ -105,21 +142,134 @@ fn render_tile<S: Sampler>(
     tile: &mut FilmTile,
     (s0, s1): (u32, u32),
     stats: &mut Stats,
+    nonfinite: &mut Vec<PixelSample>,
 ) {
     let r = tile.rect();
     for y in r.y0..r.y1 {
+        if stop_requested() {
+            return;
+        }
         for x in r.x0..r.x1 {
             let pixel = UVec2::new(x, y);
             for s in s0..s1 {
-                sampler.start_pixel_sample(pixel, s);
-                let cs = cam.sample(pixel, sampler);
-                let mut wl = SampledWavelengths::sample_visible(cs.u_wavelength);
-                let (ray, t_max) = cam.generate_ray(&cs);
-                let l = integrator.li(scene, ray, t_max, &mut wl, sampler, stats);
-                tile.add_sample(pixel, cs.p_film, &wl, l);
-                stats.paths += 1;
+                let (wl, l, p_film) = sampler.draw(scene, cam, integrator, pixel, s, stats);
+                if !tile.add_sample(pixel, p_film, &wl, l) && nonfinite.len() < FIRST_NONFINITE {
+                    nonfinite.push(PixelSample { y, x, sample: s });
+                }
             }
         }
+    }
+}
+
+/// One camera sample replayed by [`render_pixel`]: its wavelengths and the radiance the
+/// integrator returned for them.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleRecord {
+    pub sample: u32,
+    /// The four wavelengths (nm) and their pdfs; a secondary wavelength terminated by a
+    /// dispersive interface has pdf 0.
+    pub lambda: [f32; 4],
+    pub pdf: [f32; 4],
+    pub radiance: [f32; 4],
+    /// Whether the film kept it (false: NaN or infinite, dropped).
+    pub kept: bool,
+}
+
+/// Samples `[s0, s1)` of one pixel, on the calling thread, exactly as a full render draws
+/// them (every sample is a pure function of seed, pixel and sample index, and the sampler's
+/// layout is the settings' spp): a sample that was NaN in a render is NaN here too, and can be
+/// followed under a debugger (pbrt's `--pixel`). Returns the film with that pixel's samples
+/// splatted, and each sample.
+pub fn render_pixel(
+    scene: &Scene,
+    opts: &RenderSettings,
+    pixel: UVec2,
+    (s0, s1): (u32, u32),
+) -> (RenderOutput, Vec<SampleRecord>) {
+    let start = Instant::now();
+    let mut camera = scene.camera.clone();
+    if let Some((open, close)) = opts.shutter() {
+        camera.shutter_open = open;
+        camera.shutter_close = close;
+    }
+    let mut film = Film::new(FilmOptions {
+        width: camera.width,
+        height: camera.height,
+        filter: opts.filter,
+        spectral_bands: opts.spectral_bands,
+    });
+    let mut tile = film.tile(pixel.x, pixel.y, pixel.x + 1, pixel.y + 1);
+    let mut stats = Stats::default();
+    let seed = opts.sample_seed();
+    let mut sampler: Box<dyn SampleDraw> = match opts.sampler {
+        SamplerType::Independent => Box::new(Independent::new(seed, camera.width)),
+        SamplerType::ZSobol => Box::new(ZSobol::new(seed, opts.spp, camera.width, camera.height)),
+    };
+    let arr = |v: SampledSpectrum| [v[0], v[1], v[2], v[3]];
+    let records: Vec<SampleRecord> = (s0..s1)
+        .map(|s| {
+            let (wl, l, p_film) =
+                sampler.draw(scene, &camera, &opts.integrator, pixel, s, &mut stats);
+            SampleRecord {
+                sample: s,
+                lambda: arr(wl.lambda),
+                pdf: arr(wl.pdf),
+                radiance: arr(l),
+                kept: tile.add_sample(pixel, p_film, &wl, l),
+            }
+        })
+        .collect();
+    film.merge_tiles(vec![tile]);
+    let out = RenderOutput {
+        film,
+        spp: s1 - s0,
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+        nonfinite_samples: (records.iter().filter(|r| !r.kept))
+            .take(FIRST_NONFINITE)
+            .map(|r| PixelSample {
+                y: pixel.y,
+                x: pixel.x,
+                sample: r.sample,
+            })
+            .collect(),
+        interrupted: false,
+    };
+    (out, records)
+}
+
+/// One camera sample through any sampler: what [`render_tile`] and [`render_pixel`] do per
+/// sample, so a replayed sample is the rendered one.
+trait SampleDraw {
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        cam: &Camera,
+        integrator: &PathIntegrator,
+        pixel: UVec2,
+        s: u32,
+        stats: &mut Stats,
+    ) -> (SampledWavelengths, SampledSpectrum, Vec2);
+}
+
+impl<S: Sampler> SampleDraw for S {
+    #[inline(always)]
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        cam: &Camera,
+        integrator: &PathIntegrator,
+        pixel: UVec2,
+        s: u32,
+        stats: &mut Stats,
+    ) -> (SampledWavelengths, SampledSpectrum, Vec2) {
+        self.start_pixel_sample(pixel, s);
+        let cs = cam.sample(pixel, self);
+        let mut wl = SampledWavelengths::sample_visible(cs.u_wavelength);
+        let (ray, t_max) = cam.generate_ray(&cs);
+        let l = integrator.li(scene, ray, t_max, &mut wl, self, stats);
+        stats.paths += 1;
+        (wl, l, cs.p_film)
     }
 }
 
@@ -173,9 +323,69 @@ pub fn load_str(
     Ok((crate::scene::build(&desc, file, base_dir)?, settings))
 }
 
+/// Paths per pass of a fixed-spp render: passes are where a render can stop with a consistent
+/// image (Ctrl-C) and where checkpoints are written, so they are kept to a few seconds.
+pub const PASS_PATHS: u64 = 1 << 22;
+
+/// The spp of each pass of a fixed-spp render of `pixels` pixels: a power of two near
+/// [`PASS_PATHS`] / pixels. A function of the image size only, so the pass schedule, and with it
+/// the image, is the same at any thread count.
+pub fn fixed_pass_spp(pixels: u64) -> u32 {
+    let n = (PASS_PATHS / pixels.max(1)).max(1);
+    (1u64 << n.ilog2()).min(1 << 16) as u32
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks the running render to stop at the end of its last complete pass (what a SIGINT handler
+/// calls): the pass in flight is abandoned, so the film holds whole passes only.
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Whether [`request_stop`] was called (and not cleared since).
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
+/// Clears a stop request (tests, or a program that renders again after a stop).
+pub fn clear_stop() {
+    STOP.store(false, Ordering::SeqCst);
+}
+
+/// A render that starts from an earlier film state and is told of each pass.
+#[derive(Default)]
+pub struct RenderControl<'a> {
+    /// Continue from this film (a checkpoint's), which holds samples `[0, spp)` of every pixel;
+    /// the render adds samples from `spp` on, up to the settings' spp or budget.
+    pub resume: Option<Resume>,
+    /// Called after every complete pass with the film and the samples per pixel it holds.
+    pub after_pass: Option<&'a mut dyn FnMut(&Film, u32, &Stats)>,
+}
+
+/// The state a resumed render starts from.
+pub struct Resume {
+    pub film: Film,
+    pub spp: u32,
+    pub stats: Stats,
+    /// Render time already spent on it, seconds.
+    pub seconds: f64,
+}
+
 /// Render `scene` with `opts`, reporting to `progress`. With an animation, the frame
 /// `opts.frame`: its shutter replaces the sensor's and its seed is `frame_seed(opts.seed, frame)`.
 pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> RenderOutput {
+    render_controlled(scene, opts, progress, RenderControl::default())
+}
+
+/// [`render`], from a resumed state and with a callback after each pass. Stops early, with
+/// whole passes only, when [`request_stop`] is called ([`RenderOutput::interrupted`]).
+pub fn render_controlled(
+    scene: &Scene,
+    opts: &RenderSettings,
+    progress: &dyn Progress,
+    mut control: RenderControl,
+) -> RenderOutput {
     let start = Instant::now();
     let framed;
     let camera = match opts.shutter() {
@@ -188,27 +398,57 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
         }
         None => &scene.camera,
     };
-    let mut film = Film::new(FilmOptions {
-        width: scene.camera.width,
-        height: scene.camera.height,
-        filter: opts.filter,
-        spectral_bands: opts.spectral_bands,
-    });
+    let (mut film, mut done, mut stats, earlier) = match control.resume.take() {
+        Some(r) => (r.film, r.spp, r.stats, r.seconds),
+        None => (
+            Film::new(FilmOptions {
+                width: scene.camera.width,
+                height: scene.camera.height,
+                filter: opts.filter,
+                spectral_bands: opts.spectral_bands,
+            }),
+            0,
+            Stats::default(),
+            0.0,
+        ),
+    };
     let meter = Meter {
         observer: progress,
         rays: AtomicU64::new(0),
         start,
     };
     let n_tiles = film.tile_rects(TILE_SIZE).len() as u64;
-    let mut stats = Stats::default();
-    let mut done = 0u32;
+    let pixels = scene.camera.width as u64 * scene.camera.height as u64;
+    let mut bad = Vec::new();
+    let mut interrupted = false;
+    // One pass: samples [done, done + n); false if it was abandoned for a stop request.
+    let mut pass = |film: &mut Film, done: &mut u32, n: u32, stats: &mut Stats| {
+        let Some((tiles, s, b)) =
+            render_pass(scene, camera, opts, film, (*done, *done + n), &meter)
+        else {
+            return false;
+        };
+        film.merge_tiles(tiles);
+        *stats += s;
+        *done += n;
+        bad.push(b);
+        if let Some(f) = control.after_pass.as_mut() {
+            f(film, *done, stats);
+        }
+        true
+    };
     match opts.time_budget {
         None => {
-            progress.start(n_tiles, ProgressUnit::Tiles);
-            let (tiles, s) = render_pass(scene, camera, opts, &film, (0, opts.spp), &meter);
-            film.merge_tiles(tiles);
-            stats += s;
-            done = opts.spp;
+            let chunk = fixed_pass_spp(pixels);
+            let left = opts.spp.saturating_sub(done);
+            progress.start(n_tiles * left.div_ceil(chunk) as u64, ProgressUnit::Tiles);
+            while done < opts.spp {
+                let n = chunk.min(opts.spp - done);
+                if !pass(&mut film, &mut done, n, &mut stats) {
+                    interrupted = true;
+                    break;
+                }
+            }
             progress.finish();
         }
         Some(budget) => {
@@ -221,10 +461,10 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
             while done < opts.spp {
                 let n = chunk.min(opts.spp - done);
                 let t0 = Instant::now();
-                let (tiles, s) = render_pass(scene, camera, opts, &film, (done, done + n), &meter);
-                film.merge_tiles(tiles);
-                stats += s;
-                done += n;
+                if !pass(&mut film, &mut done, n, &mut stats) {
+                    interrupted = true;
+                    break;
+                }
                 let elapsed = start.elapsed();
                 progress.set_position((elapsed.as_secs_f64() * 10.0) as u64);
                 if elapsed >= budget {
@@ -244,6 +484,8 @@ pub fn render(scene: &Scene, opts: &RenderSettings, progress: &dyn Progress) -> 
         film,
         spp: done,
         stats,
-        seconds: start.elapsed().as_secs_f64(),
+        seconds: earlier + start.elapsed().as_secs_f64(),
+        nonfinite_samples: first_nonfinite(bad),
+        interrupted,
     }
 }
