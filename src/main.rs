@@ -78,6 +78,15 @@ struct RenderArgs {
     /// (with zsobol the samples are correlated, and a warning says so).
     #[arg(long)]
     variance: bool,
+    /// Write the film state (sums, weights, second moments, spp, seed, scene digest) every
+    /// SECONDS, between passes, and on SIGINT/SIGTERM, to the output with the extension .ckpt
+    /// (-o out/a.exr -> out/a.ckpt), atomically; removed once the final EXR is written.
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint: Option<f64>,
+    /// Continue the render a checkpoint holds (of this scene, at its seed and sampler) up to
+    /// --spp (or the scene's spp, or --time-budget).
+    #[arg(long, value_name = "CKPT")]
+    resume: Option<PathBuf>,
     /// Render one pixel only, on one thread, and print each of its samples (wavelengths and
     /// radiance): a NaN a render reports can be replayed under a debugger, as pbrt's --pixel.
     /// Writes an image only with -o (the rest of it black).
@@ -191,8 +200,15 @@ fn render_default() -> Result<(), Failure> {
     )
     .map_err(Failure::user)?;
     eprintln!("neumann: rendering the default scene to render.exr and render.png");
+    app::checkpoint::install_stop_handler();
     let out = render(&sc, &settings, &progress_bar::Bar::default());
     report(&out);
+    if out.interrupted && out.spp == 0 {
+        return Err(Failure {
+            msg: "interrupted before the first pass was complete: nothing written".into(),
+            code: 130,
+        });
+    }
     let info = RenderInfo {
         spp: out.spp,
         seed: settings.seed,
@@ -206,6 +222,15 @@ fn render_default() -> Result<(), Failure> {
     };
     out.film.write_exr(exr, &opts).map_err(Failure::user)?;
     out.film.write_png(png, 1.0).map_err(Failure::user)?;
+    if out.interrupted {
+        return Err(Failure {
+            msg: format!(
+                "interrupted: wrote the {} spp rendered so far to render.exr and render.png",
+                out.spp
+            ),
+            code: 130,
+        });
+    }
     Ok(())
 }
 
@@ -267,6 +292,27 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             "--threads must be in [1, {}], got {t}",
             app::limits::MAX_THREADS
         )));
+    }
+    if let Some(c) = a.checkpoint
+        && !(c.is_finite() && c > 0.0 && c <= app::limits::MAX_TIME_BUDGET)
+    {
+        return Err(Failure::user(format!(
+            "--checkpoint must be a positive number of seconds (at most ten years), got {c}"
+        )));
+    }
+    for (flag, given) in [
+        ("--checkpoint", a.checkpoint.is_some()),
+        ("--resume", a.resume.is_some()),
+    ] {
+        if given && a.frames.is_some() {
+            return Err(Failure::user(format!(
+                "{flag} is for single images: a --frames sequence resumes frame by frame (rerun \
+                 the same command)"
+            )));
+        }
+        if given && a.pixel.is_some() {
+            return Err(Failure::user(format!("{flag} does not go with --pixel")));
+        }
     }
     if a.variance && a.spp == Some(1) && a.time_budget.is_none() {
         return Err(Failure::user(
@@ -371,6 +417,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     };
     let mut inputs = vec![a.scene.clone()];
     inputs.extend(app::outputs::scene_inputs(&a.scene));
+    app::checkpoint::install_stop_handler();
     let job = RenderJob {
         args: a,
         inputs,
@@ -398,12 +445,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             .output
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("{stem}.exr")));
-        job.check_outputs(&output, a.preview.as_deref())?;
-        let bar = progress_bar::Bar::default();
-        let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
-        let out = job.render(&job.settings, progress);
-        job.report(&out);
-        return job.write(&out, &job.settings, &output, a.preview.as_deref());
+        return job.render_single(&output, a.preview.as_deref());
     };
     let (open, close) = (sc.camera.shutter_open, sc.camera.shutter_close);
     if open != 0.0 || close != 0.0 {
@@ -432,12 +474,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         None => {
             // Frame 0 as a single image, written as `render` always writes (replacing a file).
             let (exr, preview) = (exr.path(0), preview.map(|p| p.path(0)));
-            job.check_outputs(&exr, preview.as_deref())?;
-            let bar = progress_bar::Bar::default();
-            let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
-            let out = job.render(&job.settings, progress);
-            job.report(&out);
-            job.write(&out, &job.settings, &exr, preview.as_deref())
+            job.render_single(&exr, preview.as_deref())
         }
     }
 }
@@ -524,6 +561,170 @@ impl RenderJob<'_> {
     /// The channels the flags ask for (`--channels`, `--spectral-bands`, `--variance`).
     fn exr_options(&self) -> ExrOptions {
         exr_options(self.args)
+    }
+
+    /// A single image (a scene without `animation`, or its frame 0): checked, rendered with
+    /// checkpoints and resumption as the flags ask, and written, also when it is stopped.
+    fn render_single(&self, output: &Path, preview: Option<&Path>) -> Result<(), Failure> {
+        use app::checkpoint;
+        let a = self.args;
+        let ckpt = a.checkpoint.map(|_| checkpoint::path_for(output));
+        let mut settings = self.settings.clone();
+        {
+            use app::outputs::Named;
+            let mut inputs: Vec<Named> = (self.inputs.iter().enumerate())
+                .map(|(i, p)| {
+                    Named::new(
+                        if i == 0 {
+                            "the scene file"
+                        } else {
+                            "a mesh file"
+                        },
+                        p,
+                    )
+                })
+                .collect();
+            // Continuing the checkpoint that this render will also write is what --resume is
+            // for; any other output over the checkpoint is refused.
+            let resume = a.resume.as_deref();
+            if let Some(r) = resume
+                && !ckpt
+                    .as_deref()
+                    .is_some_and(|c| app::outputs::same_file(c, r))
+            {
+                inputs.push(Named::new("--resume", r));
+            }
+            let mut outputs = vec![Named::new("-o", output)];
+            outputs.extend(preview.map(|p| Named::new("--preview", p)));
+            outputs.extend(ckpt.as_deref().map(|c| Named::new("the checkpoint", c)));
+            if let Some(r) = resume {
+                for o in &outputs[..outputs.len() - ckpt.is_some() as usize] {
+                    if app::outputs::same_file(o.path, r) {
+                        return Err(Failure::user(format!(
+                            "{} {}: is also the --resume checkpoint",
+                            o.what,
+                            o.path.display()
+                        )));
+                    }
+                }
+            }
+            app::outputs::check(&inputs, &outputs).map_err(Failure::user)?;
+        }
+        let digest = match (&ckpt, &a.resume) {
+            (None, None) => String::new(),
+            _ => {
+                app::checkpoint::scene_digest(&a.scene, &self.inputs[1..]).map_err(Failure::user)?
+            }
+        };
+        let resume = match &a.resume {
+            Some(r) => Some(
+                checkpoint::load(
+                    r,
+                    &mut settings,
+                    &checkpoint::Asked {
+                        seed: a.seed,
+                        sampler: a.sampler.map(SamplerType::from),
+                        spectral_bands: a.spectral_bands,
+                    },
+                    self.scene.camera.width,
+                    self.scene.camera.height,
+                    &digest,
+                )
+                .map_err(Failure::user)?,
+            ),
+            None => None,
+        };
+        if let Some(r) = &resume
+            && !a.quiet
+        {
+            eprintln!(
+                "neumann: resuming {} at {} spp (seed {}, {})",
+                a.resume.as_ref().unwrap().display(),
+                r.spp,
+                settings.seed,
+                settings.sampler.name()
+            );
+        }
+        let bar = progress_bar::Bar::default();
+        let progress: &dyn Progress = if a.quiet { &Silent } else { &bar };
+        let mut last = std::time::Instant::now();
+        let interval = a.checkpoint.map(Duration::from_secs_f64);
+        let t0 = std::time::Instant::now();
+        let earlier = resume.as_ref().map_or(0.0, |r| r.seconds);
+        let write_ckpt =
+            |film: &neumann::film::Film, spp: u32, stats: &neumann::integrator::Stats| {
+                let Some(c) = &ckpt else { return };
+                let info = checkpoint::info(
+                    &settings,
+                    &a.scene,
+                    &digest,
+                    spp,
+                    stats,
+                    earlier + t0.elapsed().as_secs_f64(),
+                );
+                if let Err(e) = film.write_state(c, &info) {
+                    eprintln!("neumann: warning: checkpoint not written: {e}");
+                }
+            };
+        let mut after_pass =
+            |film: &neumann::film::Film, spp: u32, stats: &neumann::integrator::Stats| {
+                if interval.is_some_and(|i| last.elapsed() >= i) {
+                    write_ckpt(film, spp, stats);
+                    last = std::time::Instant::now();
+                }
+            };
+        let control = neumann::render::RenderControl {
+            resume,
+            after_pass: Some(&mut after_pass),
+        };
+        let out = match &self.pool {
+            Some(p) => p.install(|| {
+                neumann::render::render_controlled(self.scene, &settings, progress, control)
+            }),
+            None => neumann::render::render_controlled(self.scene, &settings, progress, control),
+        };
+        self.report(&out);
+        if out.interrupted {
+            if out.spp == 0 {
+                return Err(Failure {
+                    msg: "interrupted before the first pass was complete: nothing written".into(),
+                    code: 130,
+                });
+            }
+            write_ckpt(&out.film, out.spp, &out.stats);
+            self.write(&out, &settings, output, preview)?;
+            let resume_hint = match &ckpt {
+                Some(c) => format!(
+                    "; continue with `neumann render {} --resume {} -o {}`",
+                    a.scene.display(),
+                    c.display(),
+                    output.display()
+                ),
+                None => String::new(),
+            };
+            return Err(Failure {
+                msg: format!(
+                    "interrupted: wrote the {} spp rendered so far to {}{}{resume_hint}",
+                    out.spp,
+                    output.display(),
+                    ckpt.as_ref()
+                        .map_or(String::new(), |c| format!(" and {}", c.display()))
+                ),
+                code: 130,
+            });
+        }
+        self.write(&out, &settings, output, preview)?;
+        // The render is whole: its checkpoint (written now, or the one it resumed from under
+        // the output's checkpoint name) is not needed any more.
+        let own = checkpoint::path_for(output);
+        if ckpt.is_some()
+            || a.resume
+                .as_deref()
+                .is_some_and(|r| app::outputs::same_file(r, &own))
+        {
+            let _ = std::fs::remove_file(&own);
+        }
+        Ok(())
     }
 
     /// `render --pixel X,Y [--sample N]`: that pixel's samples, printed, and written with -o.

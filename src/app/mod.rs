@@ -3,6 +3,7 @@
 //! scenes are library code (`neumann::compare`), shared with the integration tests.
 
 pub mod animate;
+pub mod checkpoint;
 pub mod compare;
 pub mod frames;
 pub mod limits;

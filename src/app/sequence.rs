@@ -116,6 +116,17 @@ pub fn run(
         let i = i as u32;
         bar.begin(i, f.number);
         let out = job.render(&f.settings, &bar);
+        if out.interrupted {
+            // A partial frame under its final name would pass for a complete one on resume.
+            return Err(Failure {
+                msg: format!(
+                    "interrupted during frame {}: frames written so far are complete; the same \
+                     command resumes the sequence",
+                    f.number
+                ),
+                code: 130,
+            });
+        }
         job.write(&out, &f.settings, &f.exr, f.preview.as_deref())?;
         bar.end(i);
         let s = &out.stats;

@@ -66,6 +66,7 @@ pub mod exr_io;
 pub mod filter;
 mod image;
 pub mod png_io;
+mod state;
 
 pub use atomic::{check_output, write_file_atomic};
 pub use color::{LUMINANCE, encode_srgb8, srgb_oetf, xyz_planes_to_srgb};
@@ -75,6 +76,7 @@ pub use exr_io::{
 };
 pub use filter::Filter;
 pub use image::{Image, MetaValue};
+pub use state::{Fnv64, STATE_FORMAT, StateInfo};
 
 use crate::spectrum::{LAMBDA_MAX, LAMBDA_MIN, N_LAMBDA, SampledSpectrum, SampledWavelengths};
 use color::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, rgb_bar};

@@ -100,7 +100,8 @@ fn render_pass(
                 SamplerType::ZSobol => {
                     // The spp of the whole render (u32::MAX when a time budget leaves it open),
                     // not of this pass: the index layout must not change between passes.
-                    let mut sampler = ZSobol::new(seed, settings.spp, camera.width, camera.height);
+                    let mut sampler =
+                        ZSobol::new(seed, settings.sampler_spp(), camera.width, camera.height);
                     render_tile(
                         scene,
                         camera,
@@ -203,7 +204,12 @@ pub fn render_pixel(
     let seed = opts.sample_seed();
     let mut sampler: Box<dyn SampleDraw> = match opts.sampler {
         SamplerType::Independent => Box::new(Independent::new(seed, camera.width)),
-        SamplerType::ZSobol => Box::new(ZSobol::new(seed, opts.spp, camera.width, camera.height)),
+        SamplerType::ZSobol => Box::new(ZSobol::new(
+            seed,
+            opts.sampler_spp(),
+            camera.width,
+            camera.height,
+        )),
     };
     let arr = |v: SampledSpectrum| [v[0], v[1], v[2], v[3]];
     let records: Vec<SampleRecord> = (s0..s1)
@@ -360,7 +366,7 @@ pub struct RenderControl<'a> {
     /// the render adds samples from `spp` on, up to the settings' spp or budget.
     pub resume: Option<Resume>,
     /// Called after every complete pass with the film and the samples per pixel it holds.
-    pub after_pass: Option<&'a mut dyn FnMut(&Film, u32, &Stats)>,
+    pub after_pass: Option<&'a mut (dyn FnMut(&Film, u32, &Stats) + Send)>,
 }
 
 /// The state a resumed render starts from.

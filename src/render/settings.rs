@@ -62,6 +62,9 @@ pub struct RenderSettings {
     /// sensor's and the camera samples are seeded with [`super::frame_seed`]`(seed, frame)`.
     /// Without `animation` it is ignored and `seed` is used as it is.
     pub frame: u32,
+    /// The spp the sampler lays its samples out for, if not `spp` (a resumed render keeps the
+    /// layout of the render it continues: zsobol's sample indices depend on it).
+    pub layout_spp: Option<u32>,
 }
 
 /// The library's neutral settings for programs and tests that build a render by hand, with the
@@ -79,6 +82,7 @@ impl Default for RenderSettings {
             time_budget: None,
             animation: None,
             frame: 0,
+            layout_spp: None,
         }
     }
 }
@@ -90,6 +94,12 @@ impl RenderSettings {
             Some(_) => super::frame_seed(self.seed, self.frame),
             None => self.seed,
         }
+    }
+
+    /// The spp the sampler lays its samples out for: `layout_spp`, else `spp` (u32::MAX for an
+    /// open-ended render with a time budget).
+    pub fn sampler_spp(&self) -> u32 {
+        self.layout_spp.unwrap_or(self.spp)
     }
 
     /// The shutter `(open, close)` that replaces the sensor's: the frame's, in a sequence.
@@ -170,6 +180,7 @@ impl RenderSettings {
             time_budget: None,
             animation,
             frame: 0,
+            layout_spp: None,
         })
     }
 }
