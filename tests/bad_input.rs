@@ -14,7 +14,54 @@ const GOOD: &str = r#"{
 }"#;
 
 fn neumann(args: &[&str], dir: &Path) -> Run {
-    neumann_at(dir, args)
+    neumann_timed(dir, args, 120)
+}
+
+/// Run the binary, failing the test instead of hanging if it runs longer than `secs`.
+fn neumann_timed(dir: &Path, args: &[&str], secs: u64) -> Run {
+    use std::io::Read;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_neumann"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = err.read_to_string(&mut s);
+        s
+    });
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if start.elapsed().as_secs() > secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("neumann {args:?} still running after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    Run {
+        code: status.code(),
+        stderr: reader.join().unwrap(),
+    }
+}
+
+/// Run `neumann render SCENE` in `dir` and check a bad-input failure: exit 2, no panic, one
+/// line containing every `expect`, within 60 s (no hang, no reading of an endless stream).
+fn expect_render_error(dir: &Path, scene: &str, expect: &[&str]) -> String {
+    let r = neumann_timed(dir, &["render", scene, "-o", "out.exr", "-q"], 60);
+    assert_eq!(r.code, Some(2), "{scene}: exit code; stderr: {}", r.stderr);
+    assert!(!r.stderr.contains("panicked"), "{scene}: {}", r.stderr);
+    assert_eq!(r.stderr.lines().count(), 1, "{scene}: {:?}", r.stderr);
+    for e in expect {
+        assert!(r.stderr.contains(e), "{scene}: {e:?} not in {:?}", r.stderr);
+    }
+    r.stderr
 }
 
 /// Write `json` as `bad.json` in a scratch dir, render it to an existing `out.exr`, and check
@@ -515,7 +562,7 @@ fn bad_animation_block() {
         ),
         (
             r#"{ "fps": 24, "frames": 4, "start": -1e40 }"#,
-            "bad.json: animation.start: must be a finite number, got -inf",
+            "bad.json: animation.start: must be finite: -1e40 is beyond the range of 32-bit floats",
         ),
         (
             r#"{ "fps": 24 }"#,
@@ -617,4 +664,400 @@ fn bad_frame_flags() {
         .collect();
     left.sort();
     assert_eq!(left, ["anim.json", "good.json"], "nothing may be written");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 1: a scene file is one JSON document, and no object states a key twice.
+
+#[test]
+fn content_after_the_scene_object() {
+    for (i, tail) in [
+        " {}",
+        "\n]",
+        " \"sensor\"",
+        "\n{ \"shapes\": [] }",
+        " 0",
+        " x",
+    ]
+    .iter()
+    .enumerate()
+    {
+        expect_scene_error(
+            &format!("trailing-{i}"),
+            &format!("{GOOD}{tail}"),
+            &[
+                "bad.json: invalid JSON: content after the scene object",
+                "line",
+            ],
+        );
+    }
+    // Trailing whitespace is fine.
+    let dir = scratch("trailing-ws");
+    std::fs::write(dir.join("good.json"), format!("{GOOD}\n\n \t\r\n")).unwrap();
+    let r = neumann(&["render", "good.json", "-o", "o.exr", "-q"], &dir);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
+#[test]
+fn duplicate_keys_anywhere() {
+    let sphere =
+        r#"{ "type": "sphere", "radius": 1, "bsdf": { "type": "roughconductor", "alpha": 0.2 } }"#;
+    let shape = |s: &str| GOOD.replace(sphere, s);
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "top",
+            GOOD.replacen("\"shapes\"", "\"shapes\": [],\n  \"shapes\"", 1),
+            "shapes",
+        ),
+        (
+            "shape-field",
+            shape(r#"{ "type": "sphere", "radius": 1, "radius": 2 }"#),
+            "shapes[0].radius",
+        ),
+        (
+            "shape-type",
+            shape(r#"{ "type": "sphere", "type": "cube" }"#),
+            "shapes[0].type",
+        ),
+        (
+            "bsdf-field",
+            shape(
+                r#"{ "type": "sphere", "bsdf": { "type": "roughconductor", "alpha": 0.2, "alpha": 0.3 } }"#,
+            ),
+            "shapes[0].bsdf.alpha",
+        ),
+        (
+            "bsdf-type",
+            shape(r#"{ "type": "sphere", "bsdf": { "type": "diffuse", "type": "conductor" } }"#),
+            "shapes[0].bsdf.type",
+        ),
+        (
+            "spectrum-field",
+            shape(
+                r#"{ "type": "sphere", "emitter": { "type": "area", "radiance": { "type": "blackbody", "temperature": 3000, "temperature": 6500 } } }"#,
+            ),
+            "shapes[0].emitter.radiance.temperature",
+        ),
+        (
+            "texture-field",
+            shape(
+                r#"{ "type": "sphere", "bsdf": { "type": "diffuse", "reflectance": { "type": "checkerboard", "color0": 0.1, "color0": 0.9 } } }"#,
+            ),
+            "shapes[0].bsdf.reflectance.color0",
+        ),
+        (
+            "ior",
+            shape(
+                r#"{ "type": "sphere", "bsdf": { "type": "dielectric", "int_ior": { "type": "sellmeier", "material": "SF11", "material": "BK7" } } }"#,
+            ),
+            "shapes[0].bsdf.int_ior.material",
+        ),
+        (
+            "transform-step",
+            shape(
+                r#"{ "type": "sphere", "to_world": [{ "translate": [1, 0, 0], "translate": [2, 0, 0] }] }"#,
+            ),
+            "shapes[0].to_world[0].translate",
+        ),
+        (
+            "keys",
+            shape(
+                r#"{ "type": "sphere", "to_world": { "keys": [{ "time": 0, "to_world": [], "time": 1 }, { "time": 2, "to_world": [] }] } }"#,
+            ),
+            "shapes[0].to_world.keys[0].time",
+        ),
+        (
+            "mesh",
+            shape(r#"{ "type": "obj", "filename": "a.obj", "filename": "b.obj" }"#),
+            "shapes[0].filename",
+        ),
+        (
+            "look-at",
+            GOOD.replace(r#""up": [0, 1, 0]"#, r#""up": [0, 1, 0], "up": [1, 0, 0]"#),
+            "sensor.to_world[0].look_at.up",
+        ),
+        (
+            "film",
+            GOOD.replace(r#""width": 8,"#, r#""width": 8, "width": 16,"#),
+            "sensor.film.width",
+        ),
+        (
+            "emitter",
+            GOOD.replace(r#""radiance": 1 }"#, r#""radiance": 1, "radiance": 2 }"#),
+            "emitters[0].radiance",
+        ),
+        (
+            "named-spectra",
+            GOOD.replacen('{', r#"{ "spectra": { "s": 0.5, "s": 0.7 },"#, 1),
+            "spectra.s",
+        ),
+        (
+            "named-bsdfs",
+            GOOD.replacen(
+                '{',
+                r#"{ "bsdfs": { "b": { "type": "diffuse" }, "b": { "type": "conductor" } },"#,
+                1,
+            ),
+            "bsdfs.b",
+        ),
+        (
+            "animation",
+            GOOD.replacen(
+                '{',
+                r#"{ "animation": { "fps": 24, "frames": 2, "fps": 30 },"#,
+                1,
+            ),
+            "animation.fps",
+        ),
+        (
+            "integrator",
+            GOOD.replacen(
+                '{',
+                r#"{ "integrator": { "type": "path", "max_depth": 3, "max_depth": 4 },"#,
+                1,
+            ),
+            "integrator.max_depth",
+        ),
+        (
+            // The same key written with an escape is the same key.
+            "escaped",
+            shape(r#"{ "type": "sphere", "radius": 1, "rad\u0069us": 2 }"#),
+            "shapes[0].radius",
+        ),
+    ];
+    for (name, json, path) in &cases {
+        let key = path.rsplit(['.', ']']).next().unwrap();
+        expect_scene_error(
+            &format!("dup-{name}"),
+            json,
+            &[&format!("bad.json: {path}: duplicate key `{key}`")],
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 2: every file a scene names is a regular file of a bounded size.
+
+fn mkfifo(path: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "mkfifo {}", path.display());
+}
+
+/// A sparse file of `len` bytes: as large as it says, without taking the disk.
+fn sparse(path: &Path, len: u64) {
+    std::fs::File::create(path).unwrap().set_len(len).unwrap();
+}
+
+#[test]
+fn scene_path_that_is_not_a_regular_file() {
+    let dir = scratch("scene-kinds");
+    std::fs::create_dir(dir.join("adir.json")).unwrap();
+    mkfifo(&dir.join("fifo.json"));
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.json")).unwrap();
+    sparse(&dir.join("huge.json"), 300 << 20);
+    for (scene, expect) in [
+        ("/dev/zero", "is a character device, not a regular file"),
+        ("zero.json", "is a character device, not a regular file"),
+        ("adir.json", "is a directory, not a regular file"),
+        ("fifo.json", "is a named pipe (FIFO), not a regular file"),
+        (
+            "huge.json",
+            "it is 300.0 MiB, more than the 256.0 MiB allowed",
+        ),
+        ("absent.json", "scene file not found"),
+    ] {
+        expect_render_error(&dir, scene, &[scene, expect]);
+    }
+    // `scene --canonical` reads the scene the same way.
+    let r = neumann_timed(&dir, &["scene", "--canonical", "/dev/zero"], 60);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("character device"), "{}", r.stderr);
+}
+
+#[test]
+fn mesh_path_that_is_not_a_regular_file() {
+    let dir = scratch("mesh-kinds");
+    std::fs::create_dir(dir.join("adir.ply")).unwrap();
+    mkfifo(&dir.join("fifo.obj"));
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.ply")).unwrap();
+    let max = neumann::shape::input::mesh_max_bytes();
+    sparse(&dir.join("huge.ply"), max + 1);
+    for (ty, file, expect) in [
+        (
+            "ply",
+            "/dev/zero",
+            "is a character device, not a regular file",
+        ),
+        (
+            "obj",
+            "/dev/urandom",
+            "is a character device, not a regular file",
+        ),
+        (
+            "ply",
+            "zero.ply",
+            "is a character device, not a regular file",
+        ),
+        ("ply", "adir.ply", "is a directory, not a regular file"),
+        (
+            "obj",
+            "fifo.obj",
+            "is a named pipe (FIFO), not a regular file",
+        ),
+        ("ply", "huge.ply", "more than the"),
+        ("obj", "absent.obj", "mesh file not found"),
+    ] {
+        let json = GOOD.replace(
+            "{ \"type\": \"sphere\", \"radius\": 1,",
+            &format!("{{ \"type\": \"{ty}\", \"filename\": \"{file}\","),
+        );
+        std::fs::write(dir.join("bad.json"), json).unwrap();
+        expect_render_error(
+            &dir,
+            "bad.json",
+            &["bad.json: shapes[0].filename", file, expect],
+        );
+    }
+}
+
+#[test]
+fn ply_counts_beyond_the_file() {
+    let dir = scratch("ply-counts");
+    let head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+    let tri: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .chain([3u8])
+        .chain([0u32, 1, 2].iter().flat_map(|i| i.to_le_bytes()))
+        .collect();
+    let face = "element face 1\nproperty list uchar int vertex_indices\n";
+    let cases: [(&str, String, Option<&str>); 3] = [
+        // An element without properties and a huge count: nothing to read, loads at once.
+        (
+            "empty.ply",
+            format!("{head}element marker 18446744073709551615\n{face}end_header\n"),
+            None,
+        ),
+        (
+            "vertices.ply",
+            format!("{head}{face}end_header\n").replace("vertex 3", "vertex 3000000000000"),
+            Some("element 'vertex' has 3000000000000 records of at least 12 bytes"),
+        ),
+        (
+            "faces.ply",
+            format!("{head}{face}end_header\n").replace("face 1", "face 99999999999"),
+            Some("element 'face' has 99999999999 records"),
+        ),
+    ];
+    for (file, header, expect) in cases {
+        let mut bytes = header.into_bytes();
+        bytes.extend_from_slice(&tri);
+        std::fs::write(dir.join(file), &bytes).unwrap();
+        let json = GOOD.replace(
+            "{ \"type\": \"sphere\", \"radius\": 1,",
+            &format!("{{ \"type\": \"ply\", \"filename\": \"{file}\","),
+        );
+        std::fs::write(dir.join("s.json"), json).unwrap();
+        match expect {
+            Some(e) => {
+                expect_render_error(&dir, "s.json", &["s.json: shapes[0].filename", file, e]);
+            }
+            None => {
+                let r = neumann_timed(&dir, &["render", "s.json", "-o", "o.exr", "-q"], 60);
+                assert_eq!(r.code, Some(0), "{file}: {}", r.stderr);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 3: encodings and line ends.
+
+#[test]
+fn scene_encodings() {
+    let dir = scratch("scene-enc");
+    // A UTF-8 byte-order mark and CRLF line ends are accepted, and render the same image.
+    std::fs::write(dir.join("plain.json"), GOOD).unwrap();
+    std::fs::write(
+        dir.join("bom.json"),
+        format!("\u{feff}{}", GOOD.replace('\n', "\r\n")),
+    )
+    .unwrap();
+    std::fs::write(dir.join("cr.json"), GOOD.replace('\n', "\r")).unwrap();
+    let mut images = Vec::new();
+    for scene in ["plain.json", "bom.json", "cr.json"] {
+        let r = neumann(&["render", scene, "-o", "o.exr", "-q", "--seed", "3"], &dir);
+        assert_eq!(r.code, Some(0), "{scene}: {}", r.stderr);
+        images.push(
+            neumann::film::Image::read_exr(dir.join("o.exr"))
+                .unwrap()
+                .channels,
+        );
+    }
+    assert!(images.iter().all(|i| *i == images[0]));
+    // What is not UTF-8 is refused with what it is.
+    let utf16: Vec<u8> = [0xff, 0xfe]
+        .into_iter()
+        .chain(GOOD.encode_utf16().flat_map(|u| u.to_le_bytes()))
+        .collect();
+    std::fs::write(dir.join("utf16.json"), utf16).unwrap();
+    let mut latin1 = GOOD.as_bytes().to_vec();
+    latin1.splice(2..2, *b"\"n\xe9\": 1, ");
+    std::fs::write(dir.join("latin1.json"), latin1).unwrap();
+    expect_render_error(
+        &dir,
+        "utf16.json",
+        &["utf16.json: the scene file is UTF-16 text; save it as UTF-8"],
+    );
+    expect_render_error(
+        &dir,
+        "latin1.json",
+        &["latin1.json: the scene file is not UTF-8 text (byte 0xe9 at offset 4)"],
+    );
+}
+
+#[test]
+fn mesh_encodings_and_line_ends() {
+    let dir = scratch("mesh-enc");
+    let obj = "# a quad\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3 4/4\n";
+    let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n-1 -1 0\n1 -1 0\n1 1 0\n-1 1 0\n4 0 1 2 3\n";
+    let variants = |t: &str| {
+        [
+            ("lf", t.to_string()),
+            ("crlf", t.replace('\n', "\r\n")),
+            ("cr", t.replace('\n', "\r")),
+            ("bom", format!("\u{feff}{t}")),
+            ("bom-cr", format!("\u{feff}{}", t.replace('\n', "\r"))),
+        ]
+    };
+    for (ty, text) in [("obj", obj), ("ply", ply)] {
+        let mut images = Vec::new();
+        for (v, t) in variants(text) {
+            let file = format!("{v}.{ty}");
+            std::fs::write(dir.join(&file), t).unwrap();
+            let json = GOOD
+                .replace(
+                    "{ \"type\": \"sphere\", \"radius\": 1,",
+                    &format!("{{ \"type\": \"{ty}\", \"filename\": \"{file}\", \"to_world\": [{{ \"rotate\": {{ \"axis\": [1, 0, 0], \"angle\": 20 }} }}],"),
+                );
+            std::fs::write(dir.join("m.json"), json).unwrap();
+            let r = neumann(
+                &["render", "m.json", "-o", "o.exr", "-q", "--seed", "5"],
+                &dir,
+            );
+            assert_eq!(r.code, Some(0), "{file}: {}", r.stderr);
+            images.push((
+                file,
+                neumann::film::Image::read_exr(dir.join("o.exr"))
+                    .unwrap()
+                    .channels,
+            ));
+        }
+        for (file, img) in &images {
+            assert!(*img == images[0].1, "{file} renders unlike {}", images[0].0);
+        }
+    }
 }

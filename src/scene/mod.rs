@@ -16,6 +16,7 @@
 
 mod build;
 pub mod desc;
+pub mod document;
 mod error;
 pub mod tagged;
 
@@ -44,10 +45,14 @@ pub struct Scene {
     pub camera: Camera,
 }
 
-/// Parse a scene description; errors name `file` and the JSON path.
+/// Parse a scene description; errors name `file` and the JSON path. The text must be one JSON
+/// document with unique keys and numbers that fit `f32` ([`document`]); a leading UTF-8
+/// byte-order mark is skipped.
 pub fn parse_str(json: &str, file: &Path) -> Result<SceneDesc, SceneError> {
-    let jd = &mut serde_json::Deserializer::from_str(json);
-    let desc: SceneDesc = serde_path_to_error::deserialize(jd).map_err(|e| {
+    let json = document::strip_bom(json);
+    document::check(json).map_err(|e| SceneError::new(file, e.path, e.msg))?;
+    let mut jd = serde_json::Deserializer::from_str(json);
+    let desc: SceneDesc = serde_path_to_error::deserialize(&mut jd).map_err(|e| {
         let outer = e.path().to_string();
         let inner = e.into_inner();
         let (path, msg) = tagged::split_path(&outer, &inner.to_string());
@@ -57,7 +62,9 @@ pub fn parse_str(json: &str, file: &Path) -> Result<SceneDesc, SceneError> {
             SceneError::new(file, if path == "." { String::new() } else { path }, msg)
         }
     })?;
-    // serde_json accepts trailing whitespace only; anything else was reported above.
+    // Trailing content was refused by `document::check`; this keeps the reader honest alone.
+    jd.end()
+        .map_err(|e| SceneError::new(file, "", format!("invalid JSON: {e}")))?;
     Ok(desc)
 }
 
@@ -67,10 +74,33 @@ pub fn load_str(json: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
     build(&desc, file, base_dir)
 }
 
-/// Read and parse a scene file.
+/// Read and parse a scene file: a regular file of at most
+/// [`SCENE_MAX_BYTES`](crate::shape::input::SCENE_MAX_BYTES), UTF-8 text.
 pub fn read_file(path: &Path) -> Result<SceneDesc, SceneError> {
-    let json = std::fs::read_to_string(path)
-        .map_err(|e| SceneError::new(path, "", format!("cannot read scene file: {e}")))?;
+    use crate::shape::input::{InputError, SCENE_MAX_BYTES, read_regular};
+    let bytes = read_regular(path, SCENE_MAX_BYTES).map_err(|e| {
+        SceneError::new(
+            path,
+            "",
+            match e {
+                InputError::NotFound => "scene file not found".to_string(),
+                e => format!("cannot read the scene file: {e}"),
+            },
+        )
+    })?;
+    let json = String::from_utf8(bytes).map_err(|e| {
+        let b = e.as_bytes();
+        let msg = if b.starts_with(&[0xff, 0xfe]) || b.starts_with(&[0xfe, 0xff]) {
+            "the scene file is UTF-16 text; save it as UTF-8".to_string()
+        } else {
+            let at = e.utf8_error().valid_up_to();
+            format!(
+                "the scene file is not UTF-8 text (byte 0x{:02x} at offset {at})",
+                b[at]
+            )
+        };
+        SceneError::new(path, "", msg)
+    })?;
     parse_str(&json, path)
 }
 

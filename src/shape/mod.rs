@@ -54,6 +54,7 @@
 //! normals are computed **after** `to_world` (Thürmer & Wüthrich 1998, as Mitsuba).
 
 pub mod disk;
+pub mod input;
 pub mod interaction;
 pub mod mesh;
 mod moving;

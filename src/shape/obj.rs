@@ -1,7 +1,8 @@
 //! Wavefront OBJ loading (Mitsuba's `obj` shape).
 //!
 //! Reads `v x y z [w]`, `vt u [v [w]]`, `vn x y z` and `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn`
-//! corners, 1-based or negative (relative) indices; polygons are fan-triangulated
+//! corners, 1-based or negative (relative) indices; lines may end in `\n`, `\r\n` or `\r`, and a
+//! leading UTF-8 byte-order mark is skipped; polygons are fan-triangulated
 //! `(0, i−1, i)` as Mitsuba. All groups/objects form one mesh; other statements (`o`, `g`, `s`,
 //! `usemtl`, `mtllib`, `l`, `p`, …) are ignored. A vertex is created per distinct
 //! `(v, vt, vn)` triple, as Mitsuba, so uv or normal seams split vertices.
@@ -22,8 +23,7 @@ pub fn load_obj(path: &Path) -> Result<Mesh, MeshError> {
 
 pub fn load_obj_with(path: &Path, opts: &MeshOptions) -> Result<Mesh, MeshError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| MeshError::new(&name, None, format!("cannot read file: {e}")))?;
+    let bytes = super::input::read_mesh(path)?;
     let text = String::from_utf8_lossy(&bytes);
     parse_obj(&text, &name, opts)
 }
@@ -43,7 +43,9 @@ pub fn parse_obj(text: &str, name: &str, opts: &MeshOptions) -> Result<Mesh, Mes
     let (mut any_uv, mut all_normals) = (false, true);
     let mut face: Vec<u32> = Vec::new();
 
-    for (ln, line) in text.lines().enumerate() {
+    // A UTF-8 byte-order mark is not part of the first statement; any line end is a line end.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    for (ln, line) in super::input::lines(text).enumerate() {
         let lno = ln + 1;
         let err = |r: String| MeshError::new(name, Some(lno), r);
         let mut it = line.split_ascii_whitespace();

@@ -17,8 +17,7 @@ pub fn load_ply(path: &Path) -> Result<Mesh, MeshError> {
 
 pub fn load_ply_with(path: &Path, opts: &MeshOptions) -> Result<Mesh, MeshError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| MeshError::new(&name, None, format!("cannot read file: {e}")))?;
+    let bytes = super::input::read_mesh(path)?;
     parse_ply(&bytes, &name, opts)
 }
 
@@ -87,13 +86,15 @@ struct Body<'a> {
     data: &'a [u8],
     pos: usize,
     line: usize,
+    /// The byte that ends a line (`\r` in a file with classic Mac OS line ends, else `\n`).
+    eol: u8,
 }
 
 impl<'a> Body<'a> {
     fn next_token(&mut self) -> Option<&'a str> {
         let d = self.data;
         while self.pos < d.len() && d[self.pos].is_ascii_whitespace() {
-            if d[self.pos] == b'\n' {
+            if d[self.pos] == self.eol {
                 self.line += 1;
             }
             self.pos += 1;
@@ -157,13 +158,21 @@ impl<'a> Body<'a> {
 
 /// Parse PLY bytes; `name` is used in error messages.
 pub fn parse_ply(bytes: &[u8], name: &str, opts: &MeshOptions) -> Result<Mesh, MeshError> {
-    let (fmt, elements, body_start, header_lines) = parse_header(bytes, name)?;
+    let Header {
+        fmt,
+        elements,
+        body_start,
+        lines: header_lines,
+        eol,
+    } = parse_header(bytes, name)?;
     let mut body = Body {
         fmt,
         data: &bytes[body_start..],
         pos: 0,
         line: header_lines + 1,
+        eol,
     };
+    check_counts(&elements, fmt, bytes.len() - body_start, name)?;
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Option<Vec<Vec3>> = None;
     let mut uvs: Option<Vec<Vec2>> = None;
@@ -310,6 +319,8 @@ pub fn parse_ply(bytes: &[u8], name: &str, opts: &MeshOptions) -> Result<Mesh, M
                     }
                 }
             }
+            // Records without properties take no bytes: nothing to read, whatever the count.
+            _ if el.props.is_empty() => {}
             _ => {
                 for rec in 0..el.count {
                     for (_, t) in &el.props {
@@ -345,6 +356,46 @@ pub fn parse_ply(bytes: &[u8], name: &str, opts: &MeshOptions) -> Result<Mesh, M
     Ok(mesh)
 }
 
+/// The header's element counts must fit the file: each record takes at least its scalars' and
+/// list counts' bytes (binary) or a token and a separator per property (ASCII), so a count that
+/// the body cannot hold is refused before anything is read or allocated for it.
+fn check_counts(
+    elements: &[Element],
+    fmt: Format,
+    body_len: usize,
+    name: &str,
+) -> Result<(), MeshError> {
+    let mut need: u128 = 0;
+    for el in elements {
+        let record: u128 = el
+            .props
+            .iter()
+            .map(|(_, t)| match (fmt, t) {
+                (Format::Ascii, _) => 2,
+                (_, PropType::Scalar(s)) | (_, PropType::List(s, _)) => s.size() as u128,
+            })
+            .sum();
+        need += record * el.count as u128;
+        // ASCII: the last token needs no separator after it.
+        let need_now = if fmt == Format::Ascii {
+            need.saturating_sub(1)
+        } else {
+            need
+        };
+        if need_now > body_len as u128 {
+            return Err(MeshError::new(
+                name,
+                None,
+                format!(
+                    "element '{}' has {} records of at least {record} bytes each, more than the {body_len} bytes after the header hold (count in the header wrong, or the file truncated)",
+                    el.name, el.count
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn read_count(body: &mut Body, t: Scalar) -> Result<usize, String> {
     let n = body.read(t)?;
     if !(n >= 0.0 && n <= (1 << 24) as f64) {
@@ -366,18 +417,37 @@ fn read_prop(body: &mut Body, t: &PropType) -> Result<f64, String> {
     }
 }
 
-/// Format, elements, byte offset of the body, and number of header lines.
-fn parse_header(
-    bytes: &[u8],
-    name: &str,
-) -> Result<(Format, Vec<Element>, usize, usize), MeshError> {
+/// What the header says.
+struct Header {
+    fmt: Format,
+    elements: Vec<Element>,
+    /// Byte offset of the body.
+    body_start: usize,
+    /// Number of header lines.
+    lines: usize,
+    /// The byte that ends a line.
+    eol: u8,
+}
+
+/// Read the header. A leading UTF-8 byte-order mark is skipped; the header's lines end as its
+/// first line does: `\n`, `\r\n`, or a lone `\r` (classic Mac OS), and binary data starts
+/// right after that end on the `end_header` line.
+fn parse_header(bytes: &[u8], name: &str) -> Result<Header, MeshError> {
     let err = |line: usize, r: &str| MeshError::new(name, Some(line), r.to_string());
-    let mut pos = 0;
+    let mut pos = if bytes.starts_with(b"\xef\xbb\xbf") {
+        3
+    } else {
+        0
+    };
+    let eol = match bytes[pos..].iter().position(|&b| b == b'\n' || b == b'\r') {
+        Some(i) if bytes[pos + i] == b'\r' && bytes.get(pos + i + 1) != Some(&b'\n') => b'\r',
+        _ => b'\n',
+    };
     let mut lno = 0;
     let mut fmt = None;
     let mut elements: Vec<Element> = Vec::new();
     loop {
-        let Some(end) = bytes[pos..].iter().position(|&b| b == b'\n') else {
+        let Some(end) = bytes[pos..].iter().position(|&b| b == eol) else {
             return Err(err(lno + 1, "header not terminated by end_header"));
         };
         let raw = &bytes[pos..pos + end];
@@ -447,5 +517,11 @@ fn parse_header(
         }
     }
     let fmt = fmt.ok_or_else(|| MeshError::new(name, None, "header has no format line"))?;
-    Ok((fmt, elements, pos, lno))
+    Ok(Header {
+        fmt,
+        elements,
+        body_start: pos,
+        lines: lno,
+        eol,
+    })
 }

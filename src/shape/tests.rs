@@ -1195,7 +1195,7 @@ fn obj_malformed_inputs_are_errors() {
     let e = load_obj(std::path::Path::new("/nonexistent/x.obj")).unwrap_err();
     assert!(
         e.to_string()
-            .starts_with("/nonexistent/x.obj: cannot read file"),
+            .starts_with("/nonexistent/x.obj: mesh file not found"),
         "{e}"
     );
 }
@@ -1316,7 +1316,79 @@ fn ply_malformed_inputs_are_errors() {
         assert!(s.starts_with("bad.ply") && !s.contains('\n'), "{s}");
     }
     let e = load_ply(std::path::Path::new("/nonexistent/y.ply")).unwrap_err();
-    assert!(e.reason.contains("cannot read file"));
+    assert_eq!(e.reason, "mesh file not found");
+}
+
+/// Line ends of every system and a UTF-8 byte-order mark read as the plain LF text does, in
+/// OBJ and ASCII PLY; a binary PLY's data starts right after its header's own line end.
+#[test]
+fn text_meshes_read_any_line_end_and_a_bom() {
+    let ends = |text: &str| {
+        [
+            text.replace('\n', "\r\n"),
+            text.replace('\n', "\r"),
+            format!("\u{feff}{text}"),
+            format!("\u{feff}{}", text.replace('\n', "\r")),
+        ]
+    };
+    let want = parse_obj(OBJ_QUAD, "q.obj", &MeshOptions::OBJ).unwrap();
+    for t in ends(OBJ_QUAD) {
+        assert_eq!(
+            parse_obj(&t, "q.obj", &MeshOptions::OBJ).unwrap(),
+            want,
+            "{t:?}"
+        );
+    }
+    let want = parse_ply(PLY_ASCII.as_bytes(), "a.ply", &MeshOptions::PLY).unwrap();
+    for t in ends(PLY_ASCII) {
+        assert_eq!(
+            parse_ply(t.as_bytes(), "a.ply", &MeshOptions::PLY).unwrap(),
+            want,
+            "{t:?}"
+        );
+    }
+    // Line numbers in messages count lone CRs too.
+    let bad = PLY_ASCII
+        .replacen("3 1 4 2 0", "3 1 4 x 0", 1)
+        .replace('\n', "\r");
+    let e = parse_ply(bad.as_bytes(), "a.ply", &MeshOptions::PLY).unwrap_err();
+    assert_eq!(e.line, Some(24), "{e}");
+    let bin = ply_binary(true, 0, &[]);
+    let want = parse_ply(&bin, "b.ply", &MeshOptions::PLY).unwrap();
+    let split = bin.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let (head, data) = bin.split_at(split);
+    let head = String::from_utf8(head.to_vec()).unwrap();
+    for h in [head.replace('\n', "\r\n"), head.replace('\n', "\r")] {
+        let mut b = h.into_bytes();
+        b.extend_from_slice(data);
+        assert_eq!(parse_ply(&b, "b.ply", &MeshOptions::PLY).unwrap(), want);
+    }
+}
+
+/// Element counts are checked against the file's size before anything is read: a huge count
+/// is refused at once, and an element without properties (records of no bytes) is skipped.
+#[test]
+fn ply_counts_must_fit_the_file() {
+    let t = std::time::Instant::now();
+    let huge = PLY_ASCII.replacen("element vertex 5", "element vertex 4000000000000", 1);
+    let e = parse_ply(huge.as_bytes(), "h.ply", &MeshOptions::PLY).unwrap_err();
+    assert!(
+        e.reason
+            .contains("element 'vertex' has 4000000000000 records"),
+        "{e}"
+    );
+    let empty = PLY_ASCII.replacen(
+        "element face 2",
+        "element nothing 18446744073709551615\nelement face 2",
+        1,
+    );
+    parse_ply(empty.as_bytes(), "e.ply", &MeshOptions::PLY).unwrap();
+    let bin = String::from_utf8_lossy(&ply_binary(true, 0, &[]))
+        .replacen("element face 2", "element face 2000000000", 1)
+        .into_bytes();
+    let e = parse_ply(&bin, "b.ply", &MeshOptions::PLY).unwrap_err();
+    assert!(e.reason.contains("at least 1 bytes each"), "{e}");
+    assert!(t.elapsed().as_secs_f32() < 1.0, "{:?}", t.elapsed());
 }
 
 #[test]

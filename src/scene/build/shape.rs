@@ -62,9 +62,6 @@ impl Builder<'_> {
             ShapeKindDesc::Obj(f) | ShapeKindDesc::Ply(f) => {
                 let file = self.base_dir.join(&f.filename);
                 let fpath = format!("{path}.filename");
-                if !file.is_file() {
-                    return Err(self.err(fpath, format!("mesh file not found: {}", file.display())));
-                }
                 let opts = shape::MeshOptions {
                     to_world,
                     face_normals: f.face_normals,
