@@ -1061,3 +1061,128 @@ fn mesh_encodings_and_line_ends() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 4: numeric messages say what is wrong, and scale does not make a transform
+// singular.
+
+/// `scenes/cornell_box.json` with every length multiplied by `s` (shapes' `to_world` prefixed
+/// with a scale, the camera's position and clip distances scaled), at 16×16.
+fn cornell_scaled(s: f32) -> String {
+    use serde_json::{Value, json};
+    let text = std::fs::read_to_string(repo().join("scenes/cornell_box.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    let scale = |x: &mut Value| *x = json!(x.as_f64().unwrap() as f32 * s);
+    let sensor = &mut v["sensor"];
+    for k in ["near_clip", "far_clip"] {
+        scale(&mut sensor[k]);
+    }
+    let look = &mut sensor["to_world"][0]["look_at"];
+    for k in ["origin", "target"] {
+        for x in look[k].as_array_mut().unwrap() {
+            scale(x);
+        }
+    }
+    sensor["film"]["width"] = json!(16);
+    sensor["film"]["height"] = json!(16);
+    for shape in v["shapes"].as_array_mut().unwrap() {
+        let tw = shape["to_world"].as_array_mut().unwrap();
+        tw.insert(0, json!({ "scale": s }));
+    }
+    serde_json::to_string(&v).unwrap()
+}
+
+#[test]
+fn uniform_scale_of_any_size_is_not_singular() {
+    let dir = scratch("scaled");
+    let mean = |s: f32| {
+        let file = format!("s{s:e}.json");
+        std::fs::write(dir.join(&file), cornell_scaled(s)).unwrap();
+        let r = neumann(&["render", &file, "-o", "o.exr", "-q", "--spp", "16"], &dir);
+        assert_eq!(r.code, Some(0), "scale {s}: {}", r.stderr);
+        let img = neumann::film::Image::read_exr(dir.join("o.exr")).unwrap();
+        let (_, r) = &img.channels.iter().find(|(n, _)| n == "R").unwrap();
+        r.iter().sum::<f32>() / r.len() as f32
+    };
+    let base = mean(1.0);
+    for s in [1e-6, 1e-3, 1e3, 1e6] {
+        let m = mean(s);
+        assert!(
+            (m / base - 1.0).abs() < 0.1,
+            "scale {s}: mean {m} against {base}"
+        );
+    }
+}
+
+#[test]
+fn degenerate_transforms_are_still_singular() {
+    let sphere = r#"{ "type": "sphere", "radius": 1,"#;
+    for (i, (tw, expect)) in [
+        (
+            r#"[{ "scale": [1, 1, 0] }]"#,
+            "shapes[0].to_world[0].scale: must be finite and non-zero",
+        ),
+        (
+            r#"[{ "matrix": [1, 1, 0, 0, 0, 1e-9, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1] }]"#,
+            "shapes[0].to_world: the transform is singular: its axes are coplanar",
+        ),
+        (
+            r#"[{ "matrix": [[1, 2, 3, 0], [2, 4, 6, 0], [1, 1, 1, 0], [0, 0, 0, 1]] }]"#,
+            "shapes[0].to_world: the transform is singular",
+        ),
+        (
+            r#"[{ "scale": 1e30 }, { "scale": 1e30 }]"#,
+            "shapes[0].to_world: the transform is not finite",
+        ),
+        (
+            r#"[{ "scale": 1e-30 }, { "scale": 1e-9 }]"#,
+            "shapes[0].to_world: the transform's inverse overflows",
+        ),
+        (
+            r#"[{ "scale": 1e-30 }, { "scale": 1e-20 }]"#,
+            "shapes[0].to_world: the transform is singular: an axis has length 0",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let json = GOOD.replace(sphere, &format!(r#"{{ "type": "cube", "to_world": {tw},"#));
+        expect_scene_error(&format!("singular-{i}"), &json, &["bad.json", expect]);
+    }
+}
+
+#[test]
+fn numbers_beyond_f32_say_finite() {
+    for (i, (from, to, path)) in [
+        ("\"radius\": 1", "\"radius\": 1e39", "shapes[0].radius"),
+        ("\"alpha\": 0.2", "\"alpha\": -4e38", "shapes[0].bsdf.alpha"),
+        ("\"fov\": 40", "\"fov\": 1e300", "sensor.fov"),
+        ("\"width\": 8", "\"width\": 1e39", "sensor.film.width"),
+        (
+            "[0, 0, 5]",
+            "[0, 0, 5e38]",
+            "sensor.to_world[0].look_at.origin[2]",
+        ),
+        (
+            "\"radiance\": 1",
+            "\"radiance\": 3.5e38",
+            "emitters[0].radiance",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let json = GOOD.replace(from, to);
+        expect_scene_error(
+            &format!("f32-{i}"),
+            &json,
+            &[&format!("bad.json: {path}: must be finite: ")],
+        );
+    }
+    let json = GOOD.replace("\"radius\": 1", "\"radius\": 1e-50");
+    expect_scene_error(
+        "f32-tiny",
+        &json,
+        &["bad.json: shapes[0].radius: 1e-50 is too small for a 32-bit float"],
+    );
+}

@@ -35,8 +35,9 @@ impl Decomposed {
             return None;
         }
         let a = DMat3::from_mat4(m);
-        let det = a.determinant();
-        if !(det.is_finite() && det.abs() > 1e-30) {
+        // Singular as `Transform::try_new` judges it: relative to the axes' lengths, so that
+        // keys at any scale decompose.
+        if !(crate::geometry::independence(&m.as_mat4()) >= crate::geometry::MIN_INDEPENDENCE) {
             return None;
         }
         // R_{k+1} = (R_k + R_k^{-T}) / 2 converges quadratically to the orthogonal polar factor.

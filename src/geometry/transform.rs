@@ -1,4 +1,50 @@
-use glam::{Mat3, Mat4, Vec3};
+use glam::{DMat3, Mat3, Mat4, Vec3};
+
+/// The smallest [`independence`] of a transform's axes: below it they are coplanar to within
+/// f32 precision (a relative error of 2⁻²⁰ in the axes could make them exactly so).
+pub const MIN_INDEPENDENCE: f64 = 1e-6;
+
+/// How far from coplanar the axes of the linear part `A` of `m` are, whatever their lengths:
+/// `|det A| / (|a₀|·|a₁|·|a₂|)` (Hadamard's ratio, in f64): 1 for orthogonal axes, 0 for
+/// coplanar ones, unchanged by any scale of the axes. NaN when an axis is zero.
+pub fn independence(m: &Mat4) -> f64 {
+    let a = DMat3::from_mat4(m.as_dmat4());
+    let lengths = a.x_axis.length() * a.y_axis.length() * a.z_axis.length();
+    a.determinant().abs() / lengths
+}
+
+/// Why a matrix is not a transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TransformError {
+    /// An entry is ±∞ or NaN (a product of steps overflowed).
+    NotFinite,
+    /// An axis has length 0.
+    ZeroAxis,
+    /// The axes are (nearly) coplanar: their [`independence`].
+    Singular(f64),
+    /// The inverse overflows f32 (axes shorter than about 1e-38).
+    InverseNotFinite,
+}
+
+impl std::fmt::Display for TransformError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TransformError::NotFinite => {
+                f.write_str("the transform is not finite (its steps' product overflows 32-bit floats)")
+            }
+            TransformError::ZeroAxis => f.write_str(
+                "the transform is singular: an axis has length 0 (a product of steps may have underflowed 32-bit floats)",
+            ),
+            TransformError::Singular(k) => write!(
+                f,
+                "the transform is singular: its axes are coplanar (|det| over the product of the axis lengths is {k:.1e}; at least {MIN_INDEPENDENCE:e} is needed, whatever the scale)"
+            ),
+            TransformError::InverseNotFinite => f.write_str(
+                "the transform's inverse overflows 32-bit floats (an axis shorter than about 1e-38)",
+            ),
+        }
+    }
+}
 
 /// An affine transform with its inverse, and the normal matrix (inverse transpose).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,16 +65,38 @@ impl Transform {
         inv: Mat4::IDENTITY,
     };
 
-    /// `None` if the matrix is singular or not finite.
+    /// `None` if the matrix is not finite or singular ([`Transform::try_new`]).
     pub fn new(m: Mat4) -> Option<Self> {
-        let det = m.determinant();
-        if !det.is_finite() || det.abs() < 1e-20 || !m.is_finite() {
-            return None;
+        Self::try_new(m).ok()
+    }
+
+    /// The transform of the affine matrix `m`, with its inverse. Singularity is judged by the
+    /// axes' [`independence`], which no scale changes, so a uniform (or per-axis) scale of any
+    /// size is accepted (a Cornell box in micrometres is the Cornell box) while axes that are
+    /// coplanar to within f32 precision are refused.
+    pub fn try_new(m: Mat4) -> Result<Self, TransformError> {
+        if !m.is_finite() {
+            return Err(TransformError::NotFinite);
         }
-        Some(Self {
-            m,
-            inv: m.inverse(),
-        })
+        let k = independence(&m);
+        if k.is_nan() {
+            return Err(TransformError::ZeroAxis);
+        }
+        if !(k >= MIN_INDEPENDENCE) {
+            return Err(TransformError::Singular(k));
+        }
+        // f32's inverse where its determinant is a normal number (every transform of ordinary
+        // size, and bit for bit what it always was); f64's where it under- or overflows f32.
+        let det = m.determinant();
+        let inv = if det.is_finite() && det.abs() >= f32::MIN_POSITIVE {
+            m.inverse()
+        } else {
+            m.as_dmat4().inverse().as_mat4()
+        };
+        if !inv.is_finite() {
+            return Err(TransformError::InverseNotFinite);
+        }
+        Ok(Self { m, inv })
     }
     #[inline]
     pub fn point(&self, p: Vec3) -> Vec3 {

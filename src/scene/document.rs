@@ -76,11 +76,12 @@ impl Node<'_> {
     }
 
     fn number<E: de::Error>(&self, x: f64) -> Result<(), E> {
+        let x_ = show(x);
         if x.abs() > f32::MAX as f64 {
             return Err(self.fail(
                 self.path.clone(),
                 format!(
-                    "must be finite: {x:e} is beyond the range of 32-bit floats (±3.4e38) and would read as {}",
+                    "must be finite: {x_} is beyond the range of 32-bit floats (±3.4e38) and would read as {}",
                     if x > 0.0 { "inf" } else { "-inf" }
                 ),
             ));
@@ -89,12 +90,21 @@ impl Node<'_> {
             return Err(self.fail(
                 self.path.clone(),
                 format!(
-                    "{x:e} is too small for a 32-bit float (below 1.4e-45) and would read as 0; write 0 or a larger number"
+                    "{x_} is too small for a 32-bit float (below 1.4e-45) and would read as 0; write 0 or a larger number"
                 ),
             ));
         }
         Ok(())
     }
+}
+
+/// `x` as the file most likely wrote it: 7 significant digits, trailing zeros dropped (`1e-50`,
+/// `-4.5e38`), since the parsed f64 may be an ulp off the literal.
+fn show(x: f64) -> String {
+    let s = format!("{x:.6e}");
+    let (mantissa, exp) = s.split_once('e').expect("exponent");
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    format!("{mantissa}e{exp}")
 }
 
 impl<'de> DeserializeSeed<'de> for Node<'_> {
@@ -209,7 +219,8 @@ mod tests {
         assert_eq!(p, "s[0].radius");
         assert!(m.starts_with("must be finite: 1e39"), "{m}");
         assert!(err("[-3.5e38]").1.contains("-inf"));
-        assert!(err("{\"x\": 1e-50}").1.contains("would read as 0"));
+        assert!(err("{\"x\": 1e-50}").1.starts_with("1e-50 is too small"));
+        assert_eq!(show(-4.5e38), "-4.5e38");
         assert!(check("[3.4e38, -3.4e38, 1e-45, 0, -0, 0.0, 1e-38, 18446744073709551615]").is_ok());
     }
 

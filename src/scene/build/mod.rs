@@ -98,14 +98,14 @@ impl Builder<'_> {
     }
 
     fn positive(&self, v: f32, path: &str) -> Result<f32> {
-        self.check(v.is_finite() && v > 0.0, path, || {
-            format!("must be > 0, got {}", fmt_num(v))
-        })?;
+        self.finite(v, path)?;
+        self.check(v > 0.0, path, || format!("must be > 0, got {}", fmt_num(v)))?;
         Ok(v)
     }
 
     fn non_negative(&self, v: f32, path: &str) -> Result<f32> {
-        self.check(v.is_finite() && v >= 0.0, path, || {
+        self.finite(v, path)?;
+        self.check(v >= 0.0, path, || {
             format!("must be >= 0, got {}", fmt_num(v))
         })?;
         Ok(v)

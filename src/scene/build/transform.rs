@@ -134,6 +134,6 @@ impl Builder<'_> {
             };
             m *= step;
         }
-        Transform::new(m).ok_or_else(|| self.err(path, "the transform is singular or not finite"))
+        Transform::try_new(m).map_err(|e| self.err(path, e.to_string()))
     }
 }
