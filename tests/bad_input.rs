@@ -1186,3 +1186,178 @@ fn numbers_beyond_f32_say_finite() {
         &["bad.json: shapes[0].radius: 1e-50 is too small for a 32-bit float"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 5: quantities derived from valid fields (camera products, light powers, the
+// scene's extent) must stay finite, or the scene is refused before it can make a NaN ray.
+
+/// GOOD with the sensor given `fields` and the type `ty`.
+fn sensor(ty: &str, fields: &str) -> String {
+    GOOD.replace(
+        r#""type": "perspective", "fov": 40,"#,
+        &format!(r#""type": "{ty}", {fields}"#),
+    )
+}
+
+#[test]
+fn camera_products_that_overflow() {
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "far",
+            sensor("perspective", r#""fov": 90, "far_clip": 3e38,"#),
+            "sensor.far_clip: 3e38 times the corner rays' length per unit depth (1.6008e0) overflows",
+        ),
+        (
+            "lens-far-default-focus",
+            sensor("thinlens", r#""fov": 120, "aperture_radius": 0.1, "far_clip": 1e38,"#),
+            "sensor.focus_distance: 1e38 times the corner rays' 1/cos θ",
+        ),
+        (
+            "focus",
+            sensor("thinlens", r#""fov": 90, "aperture_radius": 0.1, "focus_distance": 3e38,"#),
+            "sensor.focus_distance",
+        ),
+        (
+            "aperture",
+            sensor("thinlens", r#""fov": 40, "aperture_radius": 1e30, "focus_distance": 1,"#),
+            "sensor.",
+        ),
+        (
+            "aperture-far",
+            sensor("thinlens", r#""fov": 40, "aperture_radius": 1e25, "focus_distance": 1e-10, "near_clip": 1e-12,"#),
+            "sensor.",
+        ),
+        (
+            "near",
+            sensor("thinlens", r#""fov": 40, "aperture_radius": 1e10, "focus_distance": 1e-10, "near_clip": 1,"#),
+            "sensor.near_clip",
+        ),
+        (
+            "focal-length",
+            sensor("perspective", r#""focal_length": "1e-30mm","#),
+            "sensor.focal_length: gives a 8×6 film the half-angle tangents",
+        ),
+        (
+            "far-away",
+            GOOD.replace("[0, 0, 5]", "[0, 0, 1e30]"),
+            "sensor.to_world: places the camera at",
+        ),
+        (
+            "far-away-key",
+            GOOD.replace(
+                r#""to_world": [{ "look_at": { "origin": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0] } }],"#,
+                r#""to_world": { "keys": [
+                    { "time": 0, "to_world": [{ "look_at": { "origin": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0] } }] },
+                    { "time": 1, "to_world": [{ "look_at": { "origin": [0, 0, 1e25], "target": [0, 0, 0], "up": [0, 1, 0] } }] }] },"#,
+            ),
+            "sensor.to_world: places the camera at",
+        ),
+    ];
+    for (name, json, expect) in &cases {
+        expect_scene_error(&format!("camera-{name}"), json, &["bad.json", expect]);
+    }
+}
+
+#[test]
+fn scene_extent_and_light_power() {
+    let sphere = r#"{ "type": "sphere", "radius": 1,"#;
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "shape-far",
+            GOOD.replace(sphere, r#"{ "type": "sphere", "center": [1e20, 0, 0],"#),
+            "shapes[0]: lies beyond ±1e18",
+        ),
+        (
+            "mesh-huge",
+            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "scale": 1e10 }],"#),
+            "shapes[0]: mesh: its surface area overflows 32-bit floats",
+        ),
+        (
+            "mesh-far",
+            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "translate": [0, -3e18, 0] }],"#),
+            "shapes[0]: lies beyond ±1e18 (its bounds reach 3e18)",
+        ),
+        (
+            "point-far",
+            GOOD.replace(
+                r#"{ "type": "constant", "radiance": 1 }"#,
+                r#"{ "type": "point", "position": [0, 1e25, 0] }"#,
+            ),
+            "emitters[0]: lies beyond ±1e18",
+        ),
+        (
+            "area-power",
+            GOOD.replace(
+                sphere,
+                r#"{ "type": "sphere", "radius": 1e17, "emitter": { "type": "area", "radiance": 1e15 },"#,
+            ),
+            "shapes[0].emitter.radiance: the light's power",
+        ),
+    ];
+    for (name, json, expect) in &cases {
+        expect_scene_error(&format!("extent-{name}"), json, &["bad.json", expect]);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10, class 6: valid-looking values that would silently give a wrong image.
+
+#[test]
+fn tiny_gaussian_and_overflowing_emission() {
+    let light = r#"{ "type": "constant", "radiance": 1 }"#;
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "stddev",
+            GOOD.replace(r#""height": 6 }"#, r#""height": 6, "rfilter": { "type": "gaussian", "stddev": 0.01 } }"#),
+            "sensor.film.rfilter.stddev: gaussian stddev must be in [0.125, 3.75] px",
+        ),
+        (
+            "point",
+            GOOD.replace(light, r#"{ "type": "point", "intensity": 1e31 }"#),
+            "emitters[0].intensity: the emitted spectrum peaks at",
+        ),
+        (
+            "d65-scale",
+            GOOD.replace(light, r#"{ "type": "constant", "radiance": { "type": "d65", "scale": 3e38 } }"#),
+            "emitters[0].radiance.scale: the emitted spectrum is inf",
+        ),
+        (
+            "blackbody",
+            GOOD.replace(light, r#"{ "type": "directional", "irradiance": { "type": "blackbody", "temperature": 1e30 } }"#),
+            "emitters[0].irradiance: the emitted spectrum",
+        ),
+        (
+            "rgb",
+            GOOD.replace(light, r#"{ "type": "constant", "radiance": { "type": "rgb", "value": [3e38, 0, 0] } }"#),
+            "emitters[0].radiance.value: the emitted spectrum",
+        ),
+        (
+            "tabulated",
+            GOOD.replace(light, r#"{ "type": "constant", "radiance": { "type": "spectrum", "value": [[400, 1], [500.5, 2e30], [600, 1]] } }"#),
+            "emitters[0].radiance.value: the emitted spectrum peaks at 2e30 at 500.5 nm",
+        ),
+        (
+            "named",
+            GOOD.replace(light, r#"{ "type": "constant", "radiance": "hot" }"#)
+                .replacen('{', r#"{ "spectra": { "hot": { "type": "d65", "scale": 2e30 } },"#, 1),
+            "spectra.hot.scale: the emitted spectrum peaks at",
+        ),
+    ];
+    for (name, json, expect) in &cases {
+        expect_scene_error(&format!("silent-{name}"), json, &["bad.json", expect]);
+    }
+    // At the bounds: accepted.
+    let dir = scratch("silent-ok");
+    let ok = GOOD
+        .replace(
+            light,
+            r#"{ "type": "point", "intensity": 1e20, "position": [0, 0, 1e17] }"#,
+        )
+        .replace(
+            r#""height": 6 }"#,
+            r#""height": 6, "rfilter": { "type": "gaussian", "stddev": 0.125 } }"#,
+        );
+    std::fs::write(dir.join("ok.json"), ok).unwrap();
+    let r = neumann(&["render", "ok.json", "-o", "o.exr", "-q"], &dir);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}

@@ -265,6 +265,11 @@ impl AnimatedTransform {
         self.keys.len()
     }
 
+    /// The keys' times.
+    pub fn key_times(&self) -> impl Iterator<Item = f32> + '_ {
+        self.times.iter().map(|&t| t as f32)
+    }
+
     /// A box containing `b` transformed at every time (pbrt-v4's `AnimatedTransform::
     /// MotionBounds`, by a bound instead of its root finding). Over a sub-interval
     /// `[u₀, u₁]` of a segment, a point `x` of the object moves to

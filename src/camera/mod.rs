@@ -122,6 +122,11 @@ impl Camera {
         }
     }
 
+    /// tan(fov_x / 2) and tan(fov_y / 2): the film's half extent at unit depth.
+    pub fn tan_half_fov(&self) -> (f32, f32) {
+        (self.tan_half_x, self.tan_half_y)
+    }
+
     pub fn needs_lens_sample(&self) -> bool {
         self.aperture_radius > 0.0
     }

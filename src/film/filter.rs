@@ -15,6 +15,11 @@
 /// Largest supported filter radius (px); it bounds the per-sample weight table on the stack.
 pub const MAX_RADIUS: f32 = 15.0;
 
+/// Smallest Gaussian σ (px): its radius 4σ must reach half a pixel, or samples between pixel
+/// centres count for no pixel and a small σ renders black (Mitsuba's box filter adds an epsilon
+/// to its 0.5 px radius for the same reason).
+pub const MIN_STDDEV: f32 = 0.125;
+
 /// A reconstruction filter. A scene states it as `sensor.film.rfilter`, which the render
 /// settings read into this.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -35,9 +40,9 @@ impl Filter {
         match *self {
             Filter::Box => Ok(()),
             Filter::Gaussian { stddev } => {
-                if stddev.is_nan() || stddev <= 0.0 || 4.0 * stddev > MAX_RADIUS {
+                if !(stddev >= MIN_STDDEV) || 4.0 * stddev > MAX_RADIUS {
                     Err(format!(
-                        "gaussian stddev must be in (0, {}] px, got {stddev}",
+                        "gaussian stddev must be in [{MIN_STDDEV}, {}] px (its radius 4σ must cover half a pixel, or samples between pixel centres count for no pixel), got {stddev}",
                         MAX_RADIUS / 4.0
                     ))
                 } else {
@@ -200,7 +205,8 @@ mod tests {
             .validate()
             .is_ok()
         );
-        for stddev in [0.0, -1.0, f32::NAN, 8.0] {
+        assert!(Filter::Gaussian { stddev: MIN_STDDEV }.validate().is_ok());
+        for stddev in [0.0, -1.0, f32::NAN, 8.0, 0.1, 1e-3] {
             assert!(Filter::Gaussian { stddev }.validate().is_err(), "{stddev}");
         }
     }

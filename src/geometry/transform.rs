@@ -13,6 +13,17 @@ pub fn independence(m: &Mat4) -> f64 {
     a.determinant().abs() / lengths
 }
 
+/// `v` normalised, or zero if it is zero or not finite; also when |v|² under- or overflows
+/// f32 (a look-at of micrometre or astronomical size), where glam's `normalize_or_zero` alone
+/// gives zero. Bit for bit `normalize_or_zero` whenever that succeeds.
+fn normalize_any(v: Vec3) -> Vec3 {
+    let n = v.normalize_or_zero();
+    if n != Vec3::ZERO || v == Vec3::ZERO || !v.is_finite() {
+        return n;
+    }
+    (v / v.abs().max_element()).normalize_or_zero()
+}
+
 /// Why a matrix is not a transform.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TransformError {
@@ -138,8 +149,8 @@ impl Transform {
     /// Mitsuba's `look_at(origin, target, up)`: camera-local +x = left = normalize(up × d),
     /// +y = d × left, +z = d = normalize(target − origin) (docs/conventions.md §9.2). `None` when degenerate.
     pub fn look_at(origin: Vec3, target: Vec3, up: Vec3) -> Option<Transform> {
-        let d = (target - origin).normalize_or_zero();
-        let left = up.normalize_or_zero().cross(d);
+        let d = normalize_any(target - origin);
+        let left = normalize_any(up).cross(d);
         if d == Vec3::ZERO || left.length() < 1e-6 {
             return None;
         }

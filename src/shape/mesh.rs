@@ -373,9 +373,14 @@ impl ShapeType for Mesh {
     fn prepare(&self) -> Result<(AreaCdf, f32, Aabb), ShapeError> {
         self.validate().map_err(ShapeError::InvalidMesh)?;
         let cdf = AreaCdf::new(self);
-        if !cdf.total.is_finite() || cdf.total <= 0.0 {
+        if !cdf.total.is_finite() {
             return Err(ShapeError::InvalidMesh(
-                "zero or non-finite surface area (all triangles degenerate?)".into(),
+                "its surface area overflows 32-bit floats (a triangle's edges longer than about 4e9 make its area's square infinite)".into(),
+            ));
+        }
+        if cdf.total <= 0.0 {
+            return Err(ShapeError::InvalidMesh(
+                "zero surface area (all triangles degenerate)".into(),
             ));
         }
         let area = cdf.total as f32;

@@ -33,6 +33,16 @@ use std::path::Path;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
+/// Largest magnitude of a world-space coordinate (geometry, lights, the camera's rays): squared
+/// distances between such points stay finite in f32 (3·(2·10¹⁸)² ≈ 1.2·10³⁷ < 3.4·10³⁸).
+pub const MAX_COORDINATE: f32 = 1e18;
+
+/// Largest emitted spectral value at any wavelength (radiance, intensity or irradiance, per
+/// nm): the estimator multiplies emission by weights (1/pdf of the wavelengths, BSDF over pdf,
+/// 1/pick probability), and this leaves them 3·10⁸ of f32's range, so a sample is not lost
+/// to overflow.
+pub const MAX_EMISSION: f32 = 1e30;
+
 /// How a spectrum-valued parameter is read (docs/conventions.md §3.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Role {
@@ -127,9 +137,12 @@ impl Builder<'_> {
         let mut black: Option<u32> = None;
         let mut grey: Option<u32> = None;
 
+        // The JSON path of each light's emission, for the checks of its derived quantities.
+        let mut light_paths = Vec::new();
         for (i, sd) in desc.shapes.iter().enumerate() {
             let path = format!("shapes[{i}]");
             let shape = self.shape(sd, &path)?;
+            self.within_extent(&shape.bounds(), &path)?;
             let c = &sd.common;
             let emitter = match &c.emitter {
                 Some(e) => Some(self.spectrum(
@@ -157,6 +170,7 @@ impl Builder<'_> {
             };
             shape_bsdf.push(bsdf);
             shape_light.push(emitter.map(|radiance| {
+                light_paths.push(format!("{path}.emitter.radiance"));
                 lights.push(Light::Area(AreaLight {
                     shape: i as u32,
                     radiance,
@@ -226,6 +240,11 @@ impl Builder<'_> {
                     })
                 }
             };
+            light_paths.push(match ed {
+                EmitterDesc::Point(_) => format!("{path}.intensity"),
+                EmitterDesc::Directional(_) => format!("{path}.irradiance"),
+                EmitterDesc::Constant(_) => format!("{path}.radiance"),
+            });
             lights.push(light);
         }
 
@@ -256,6 +275,8 @@ impl Builder<'_> {
             .map(|l| l.power(&aggregate, radius.max(1e-3)))
             .collect();
         let bounds: Vec<_> = lights.iter().map(|l| l.bounds(&aggregate)).collect();
+        let infinite: Vec<f32> = lights.iter().map(|l| l.infinite_importance()).collect();
+        self.lights_derived(&light_paths, &powers, &bounds, &infinite)?;
         let kind = match &desc.integrator {
             IntegratorDesc::Path(p) => match p.light_sampler {
                 LightSamplerDesc::Bvh => LightSamplerKind::Bvh,
@@ -264,7 +285,6 @@ impl Builder<'_> {
                 LightSamplerDesc::Uniform => LightSamplerKind::Uniform,
             },
         };
-        let infinite: Vec<f32> = lights.iter().map(|l| l.infinite_importance()).collect();
         let light_sampler = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
 
         Ok(Scene {
@@ -277,6 +297,47 @@ impl Builder<'_> {
             env_lights,
             camera,
         })
+    }
+}
+
+impl Builder<'_> {
+    /// `b` (a shape's or light's world box) lies within ±[`MAX_COORDINATE`].
+    fn within_extent(&self, b: &crate::geometry::Aabb, path: &str) -> Result<()> {
+        let m = b.min.abs().max(b.max.abs()).max_element();
+        self.check(m <= MAX_COORDINATE, path, || {
+            format!(
+                "lies beyond ±{MAX_COORDINATE:e} (its bounds reach {m:e}): distances in the scene would overflow 32-bit floats when squared"
+            )
+        })
+    }
+
+    /// What the light sampler multiplies together: each light's power (emission × area, or
+    /// × the scene's cross-section for lights at infinity), their sum, and the importance of
+    /// lights at infinity must be finite; a point light must lie within the scene's extent.
+    fn lights_derived(
+        &self,
+        paths: &[String],
+        powers: &[f32],
+        bounds: &[Option<crate::light::LightBounds>],
+        infinite: &[f32],
+    ) -> Result<()> {
+        let mut total = 0.0f64;
+        for (i, path) in paths.iter().enumerate() {
+            let p = powers[i];
+            self.check(p.is_finite() && infinite[i].is_finite(), path, || {
+                format!(
+                    "the light's power ({p:e}: its emission times its area, or the scene's cross-section for a light at infinity) overflows 32-bit floats"
+                )
+            })?;
+            if let Some(b) = &bounds[i] {
+                self.within_extent(&b.bounds, path.rsplit_once('.').map_or(path, |(p, _)| p))?;
+            }
+            total += p as f64;
+            self.check(total <= f32::MAX as f64, path, || {
+                "the lights' total power overflows 32-bit floats".into()
+            })?;
+        }
+        Ok(())
     }
 }
 

@@ -74,7 +74,130 @@ impl Builder<'_> {
         );
         camera.shutter_open = open;
         camera.shutter_close = close;
+        self.camera_derived(&camera, p.fov.is_some())?;
         Ok(camera)
+    }
+
+    /// The quantities the camera multiplies together must stay finite for every ray it can
+    /// generate, and its rays must start inside the scene's extent ([`super::MAX_COORDINATE`]):
+    /// each field is valid alone, yet tan(fov/2), far_clip, focus_distance and aperture_radius
+    /// meet in products (a ray's length per unit depth, its focus point, its far end) that can
+    /// overflow f32 and reach the integrator as NaN. Each product is checked where it is made,
+    /// naming the field that makes it overflow; the corner rays themselves are the backstop.
+    fn camera_derived(&self, cam: &Camera, has_fov: bool) -> Result<()> {
+        let fov_path = if has_fov {
+            "sensor.fov"
+        } else {
+            "sensor.focal_length"
+        };
+        let (tx, ty) = cam.tan_half_fov();
+        self.check(
+            tx.is_finite() && ty.is_finite() && tx >= f32::MIN_POSITIVE && ty >= f32::MIN_POSITIVE,
+            fov_path,
+            || {
+                format!(
+                    "gives a {}×{} film the half-angle tangents ({tx:e}, {ty:e}); both must be finite and > 0",
+                    cam.width, cam.height
+                )
+            },
+        )?;
+        // Length per unit of depth of the film's corner rays: 1 / cos θ.
+        let secant = (1.0 + (tx as f64).powi(2) + (ty as f64).powi(2)).sqrt();
+        let fits = |x: f64| x.is_finite() && x <= f32::MAX as f64;
+        let lens = cam.aperture_radius > 0.0;
+        if lens {
+            // The focus plane's corners are points of the scene (and their squared distance
+            // normalises the lens rays).
+            let f = cam.focus_distance;
+            self.check(
+                f as f64 * secant <= super::MAX_COORDINATE as f64,
+                "sensor.focus_distance",
+                || {
+                    format!(
+                        "{f:e} times the corner rays' 1/cos θ ({:.4e}) puts the focus plane's corners beyond ±{:e}, where squared distances overflow 32-bit floats",
+                        secant as f32,
+                        super::MAX_COORDINATE
+                    )
+                },
+            )?;
+        }
+        // A ray from the lens' rim to the focus point is steeper than the pinhole's.
+        let inv_z = if lens {
+            (cam.focus_distance as f64 * secant + cam.aperture_radius as f64)
+                / cam.focus_distance as f64
+        } else {
+            secant
+        };
+        let far = cam.far_clip as f64;
+        self.check(fits(far * inv_z), "sensor.far_clip", || {
+            format!(
+                "{:e} times the corner rays' length per unit depth ({:.4e}) overflows 32-bit floats",
+                cam.far_clip, inv_z as f32
+            )
+        })?;
+        // Where rays start: the camera's position, moved by at most the aperture and by
+        // near_clip along the corner rays.
+        let lim = super::MAX_COORDINATE;
+        self.check(cam.aperture_radius <= lim, "sensor.aperture_radius", || {
+            format!(
+                "must be at most {lim:e} (rays start on the lens), got {:e}",
+                cam.aperture_radius
+            )
+        })?;
+        let near = cam.near_clip as f64 * inv_z;
+        self.check(near <= lim as f64, "sensor.near_clip", || {
+            format!(
+                "{} times the corner rays' length per unit depth ({:.4e}) starts rays beyond {lim:e} from the camera",
+                cam.near_clip, inv_z as f32
+            )
+        })?;
+        let mut times = vec![cam.shutter_open, cam.shutter_close];
+        if let crate::anim::Motion::Animated(a) = &cam.to_world {
+            times.extend(a.key_times());
+        }
+        for &time in &times {
+            let o = cam.to_world.at(time).point(glam::Vec3::ZERO);
+            self.check(o.abs().max_element() <= lim, "sensor.to_world", || {
+                format!(
+                    "places the camera at {o} (time {time}), beyond ±{lim:e}: distances from there would overflow 32-bit floats when squared"
+                )
+            })?;
+        }
+        // The backstop: the extreme rays, at every time the shutter can sample.
+        for &time in &times {
+            for (fx, fy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
+                for lens_u in [(0.5, 0.5), (0.0, 0.5), (1.0, 0.5), (0.5, 0.0), (0.5, 1.0)] {
+                    let cs = crate::camera::CameraSample {
+                        p_film: glam::Vec2::new(fx * cam.width as f32, fy * cam.height as f32),
+                        u_lens: glam::Vec2::new(lens_u.0, lens_u.1),
+                        time,
+                        u_wavelength: 0.5,
+                    };
+                    let (ray, t_max) = cam.generate_ray(&cs);
+                    self.check(
+                        ray.o.is_finite()
+                            && ray.d.is_finite()
+                            && (ray.d.length() - 1.0).abs() < 1e-3
+                            && t_max.is_finite()
+                            && t_max > 0.0,
+                        "sensor",
+                        || {
+                            format!(
+                                "the camera's rays are not finite (origin {}, direction {}, length {t_max:e} at film corner ({fx}, {fy}), time {time}): its to_world, clip distances and lens overflow 32-bit floats together",
+                                ray.o, ray.d
+                            )
+                        },
+                    )?;
+                    self.check(ray.o.abs().max_element() <= lim, "sensor", || {
+                        format!(
+                            "the camera's rays start at {}, beyond ±{lim:e}: distances from there would overflow 32-bit floats when squared",
+                            ray.o
+                        )
+                    })?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The field of view in degrees and the axis it spans: `fov` along `fov_axis`, or the

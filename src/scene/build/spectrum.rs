@@ -1,12 +1,57 @@
 //! Spectrum-valued parameters, read in the role of the field that holds them.
 
-use super::{Builder, Result, Role, unknown_id};
+use super::{Builder, MAX_EMISSION, Result, Role, unknown_id};
 use crate::scene::SceneError;
 use crate::scene::desc::SpectrumDesc;
 use crate::spectrum::{PiecewiseLinear, Spectrum};
 
 impl Builder<'_> {
+    /// The spectrum of `d` read in `role`; emission must also stay finite and at most
+    /// [`MAX_EMISSION`] at every wavelength ([`Builder::emission_range`]).
     pub(super) fn spectrum(&self, d: &SpectrumDesc, role: Role, path: &str) -> Result<Spectrum> {
+        let s = self.spectrum_in_role(d, role, path)?;
+        if role == Role::Illuminant {
+            let p = match d {
+                SpectrumDesc::Value(_) | SpectrumDesc::Ref(_) | SpectrumDesc::Blackbody { .. } => {
+                    path.to_string()
+                }
+                SpectrumDesc::D65 { .. } => format!("{path}.scale"),
+                _ => format!("{path}.value"),
+            };
+            self.emission_range(&s, &p)?;
+        }
+        Ok(s)
+    }
+
+    /// Emission that overflows f32 at some wavelength, or comes so close that the estimator's
+    /// weights would, loses its samples without a word: refuse it. The value is checked at every
+    /// nm of 360–830 and at a table's own nodes (where a piecewise-linear spectrum peaks).
+    fn emission_range(&self, s: &Spectrum, path: &str) -> Result<()> {
+        let mut at: Vec<f32> = (360..=830).map(|l| l as f32).collect();
+        if let Spectrum::Piecewise(t) = s {
+            at.extend(t.lambda().iter().filter(|l| (360.0..=830.0).contains(*l)));
+        }
+        for &l in &at {
+            let v = s.eval_one(l);
+            self.check(v.is_finite(), path, || {
+                format!(
+                    "the emitted spectrum is {v} at {l} nm: it overflows 32-bit floats (must be finite)"
+                )
+            })?;
+        }
+        let (peak, l) = at
+            .iter()
+            .map(|&l| (s.eval_one(l), l))
+            .fold((0.0f32, 0.0f32), |a, b| if b.0 > a.0 { b } else { a });
+        self.check(peak <= MAX_EMISSION, path, || {
+            format!(
+                "the emitted spectrum peaks at {peak:e} at {l} nm, above the {MAX_EMISSION:e} neumann accepts: the estimator's weights would overflow 32-bit floats and its samples be lost"
+            )
+        })?;
+        Ok(())
+    }
+
+    fn spectrum_in_role(&self, d: &SpectrumDesc, role: Role, path: &str) -> Result<Spectrum> {
         let bounded = role == Role::Reflectance;
         match d {
             SpectrumDesc::Ref(id) => {
