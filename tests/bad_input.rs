@@ -1361,3 +1361,49 @@ fn tiny_gaussian_and_overflowing_emission() {
     let r = neumann(&["render", "ok.json", "-o", "o.exr", "-q"], &dir);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
 }
+
+#[test]
+fn film_the_machine_cannot_hold() {
+    let json = GOOD.replace(
+        r#""width": 8, "height": 6"#,
+        r#""width": 32768, "height": 32768"#,
+    );
+    expect_scene_error(
+        "film-huge",
+        &json,
+        &["bad.json: sensor.film: 32768×32768 pixels need at least 100.0 GiB for the film"],
+    );
+}
+
+#[test]
+fn mesh_the_machine_cannot_hold() {
+    use std::io::Write;
+    let dir = scratch("mesh-memory");
+    // A binary PLY whose faces (one byte each at least: an empty list) fit in the file, but
+    // whose triangles with their BVH would not fit in memory; the body is a sparse file.
+    let faces =
+        neumann::shape::input::physical_memory() / 2 / neumann::shape::input::BYTES_PER_TRIANGLE
+            + 1;
+    let header = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
+    );
+    let path = dir.join("big.ply");
+    let mut f = std::fs::File::create(&path).unwrap();
+    f.write_all(header.as_bytes()).unwrap();
+    f.set_len(header.len() as u64 + faces).unwrap();
+    let json = GOOD.replace(
+        "{ \"type\": \"sphere\", \"radius\": 1,",
+        "{ \"type\": \"ply\", \"filename\": \"big.ply\",",
+    );
+    std::fs::write(dir.join("s.json"), json).unwrap();
+    expect_render_error(
+        &dir,
+        "s.json",
+        &[
+            "s.json: shapes[0].filename",
+            "big.ply",
+            &format!("{faces} faces need about"),
+            "more than half of this machine's",
+        ],
+    );
+}

@@ -9,7 +9,7 @@
 //! | file | at most |
 //! |---|---|
 //! | scene (JSON) | [`SCENE_MAX_BYTES`] (256 MiB) |
-//! | mesh (OBJ, PLY) | half of the machine's memory ([`mesh_max_bytes`]): the file is read whole and the mesh built from it takes about as much again |
+//! | mesh (OBJ, PLY) | 1/16 of the machine's memory ([`mesh_max_bytes`]): a mesh and its BVH take about 14 times its file's bytes |
 
 use std::io::Read;
 use std::path::Path;
@@ -18,13 +18,24 @@ use std::path::Path;
 /// their own files).
 pub const SCENE_MAX_BYTES: u64 = 256 << 20;
 
-/// Largest mesh file read: half of the machine's physical memory (`MemTotal` of
-/// `/proc/meminfo`), or 16 GiB where that cannot be read.
+/// Largest mesh file read: 1/16 of the machine's physical memory ([`physical_memory`]). A
+/// loaded mesh with its BVH takes about 270 bytes per triangle at its peak (measured on the
+/// 10M-triangle torus knot: 2598 MiB), some 14 times the 19 bytes a triangle takes in a
+/// binary PLY (an OBJ's text takes about as much), so a larger file could not be rendered here.
 pub fn mesh_max_bytes() -> u64 {
-    physical_memory().map_or(16 << 30, |m| m / 2)
+    physical_memory() / 16
 }
 
-fn physical_memory() -> Option<u64> {
+/// Peak bytes a triangle takes once loaded with its BVH (measured on the 10M-triangle knot).
+pub const BYTES_PER_TRIANGLE: u64 = 270;
+
+/// The machine's physical memory (`MemTotal` of `/proc/meminfo`), or 16 GiB where that cannot
+/// be read.
+pub fn physical_memory() -> u64 {
+    read_meminfo().unwrap_or(16 << 30)
+}
+
+fn read_meminfo() -> Option<u64> {
     let info = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;

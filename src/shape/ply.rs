@@ -173,6 +173,25 @@ pub fn parse_ply(bytes: &[u8], name: &str, opts: &MeshOptions) -> Result<Mesh, M
         eol,
     };
     check_counts(&elements, fmt, bytes.len() - body_start, name)?;
+    // Each face is at least a triangle; with the BVH a triangle takes BYTES_PER_TRIANGLE.
+    let faces: u64 = elements
+        .iter()
+        .filter(|e| e.name == "face")
+        .map(|e| e.count as u64)
+        .sum();
+    let memory = super::input::physical_memory();
+    let need = faces.saturating_mul(super::input::BYTES_PER_TRIANGLE);
+    if need > memory / 2 {
+        return Err(MeshError::new(
+            name,
+            None,
+            format!(
+                "{faces} faces need about {} with their BVH, more than half of this machine's {} of memory",
+                super::input::bytes(need),
+                super::input::bytes(memory)
+            ),
+        ));
+    }
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Option<Vec<Vec3>> = None;
     let mut uvs: Option<Vec<Vec2>> = None;

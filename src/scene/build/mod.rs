@@ -63,6 +63,8 @@ struct Builder<'a> {
     named_bsdf: HashMap<String, u32>,
     /// Canonical form only: resolve keyed transforms at this time ([`canonical_at`]).
     at_time: Option<f32>,
+    /// Triangles of the meshes loaded so far (what their BVH will need).
+    triangles: std::cell::Cell<u64>,
 }
 
 /// Build the render scene from a parsed description.
@@ -83,6 +85,7 @@ impl<'a> Builder<'a> {
             bsdfs: Vec::new(),
             named_bsdf: HashMap::new(),
             at_time: None,
+            triangles: std::cell::Cell::new(0),
         }
     }
 }

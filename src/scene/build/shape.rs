@@ -74,6 +74,20 @@ impl Builder<'_> {
                     shape::load_ply_with(&file, &opts)
                 };
                 let m = loaded.map_err(|e| self.err(fpath.clone(), e.to_string()))?;
+                // All the scene's meshes with their BVH must fit in half of the machine's
+                // memory; refused here, before the BVH is built.
+                let total = self.triangles.get() + m.indices.len() as u64;
+                self.triangles.set(total);
+                let need = total * shape::input::BYTES_PER_TRIANGLE;
+                let memory = shape::input::physical_memory();
+                self.check(need <= memory / 2, &fpath, || {
+                    format!(
+                        "{}: the scene's meshes have {total} triangles so far, which need about {} with their BVH, more than half of this machine's {} of memory",
+                        file.display(),
+                        shape::input::bytes(need),
+                        shape::input::bytes(memory)
+                    )
+                })?;
                 if m.indices.is_empty() {
                     return Err(
                         self.err(fpath, format!("mesh {} has no triangles", file.display()))
