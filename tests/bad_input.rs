@@ -1407,3 +1407,16 @@ fn mesh_the_machine_cannot_hold() {
         ],
     );
 }
+
+/// Found by fuzzing: a key holding an escaped newline (or another control character) must not
+/// break the one-line message.
+#[test]
+fn control_characters_in_keys_stay_on_one_line() {
+    let json = GOOD.replacen('{', r#"{ "a\nb\r\u2028": 1,"#, 1);
+    let e = expect_scene_error(
+        "key-newline",
+        &json,
+        &["bad.json: a\\nb\\r\\u{2028}: unknown field"],
+    );
+    assert!(!e.trim_end().contains(['\n', '\r']), "{e:?}");
+}

@@ -23,13 +23,58 @@ impl SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // Keep it on one line whatever the message holds.
-        let msg = self.msg.replace('\n', " ");
-        if self.path.is_empty() {
-            write!(f, "{}: {}", self.file.display(), msg)
+        // One line whatever the file name, the path (a key may hold an escaped newline) or the
+        // message holds.
+        let (file, path, msg) = (
+            one_line(&self.file.display().to_string()),
+            one_line(&self.path),
+            one_line(&self.msg),
+        );
+        if path.is_empty() {
+            write!(f, "{file}: {msg}")
         } else {
-            write!(f, "{}: {}: {}", self.file.display(), self.path, msg)
+            write!(f, "{file}: {path}: {msg}")
         }
+    }
+}
+
+/// `s` with its control characters and Unicode line separators escaped (`\n`, `\u{2028}`), so
+/// that it prints as one line.
+pub fn one_line(s: &str) -> String {
+    if !s.chars().any(breaks_line) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if breaks_line(c) {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+fn breaks_line(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{2028}' | '\u{2029}')
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn always_one_line() {
+        let e = SceneError::new(
+            Path::new("a\nb.json"),
+            "s\nsor.type",
+            "bad\r\nvalue \u{2028}x\u{85}",
+        );
+        assert_eq!(
+            e.to_string(),
+            "a\\nb.json: s\\nsor.type: bad\\r\\nvalue \\u{2028}x\\u{85}"
+        );
+        assert_eq!(one_line("plain: text"), "plain: text");
     }
 }
 

@@ -147,9 +147,22 @@ impl MeshError {
 
 impl fmt::Display for MeshError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // One line whatever the file's name or a token quoted in the reason holds.
+        let one_line = |s: &str| -> String {
+            s.chars()
+                .map(|c| {
+                    if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+                        c.escape_default().to_string()
+                    } else {
+                        c.to_string()
+                    }
+                })
+                .collect()
+        };
+        let (file, reason) = (one_line(&self.file), one_line(&self.reason));
         match self.line {
-            Some(l) => write!(f, "{}:{}: {}", self.file, l, self.reason),
-            None => write!(f, "{}: {}", self.file, self.reason),
+            Some(l) => write!(f, "{file}:{l}: {reason}"),
+            None => write!(f, "{file}: {reason}"),
         }
     }
 }
