@@ -1092,6 +1092,9 @@ fn cornell_scaled(s: f32) -> String {
     serde_json::to_string(&v).unwrap()
 }
 
+/// The Cornell box renders the same image at every uniform scale the renderer's f32 arithmetic
+/// holds (its mean within 1 %, in fact to 7 digits); at 1e13 it lies beyond the scene extent of
+/// ±1e12 and is refused instead of rendering black.
 #[test]
 fn uniform_scale_of_any_size_is_not_singular() {
     let dir = scratch("scaled");
@@ -1104,11 +1107,17 @@ fn uniform_scale_of_any_size_is_not_singular() {
         let (_, r) = &img.channels.iter().find(|(n, _)| n == "R").unwrap();
         r.iter().sum::<f32>() / r.len() as f32
     };
+    std::fs::write(dir.join("huge.json"), cornell_scaled(1e13)).unwrap();
+    expect_render_error(
+        &dir,
+        "huge.json",
+        &["huge.json: shapes[0]: lies beyond ±1e12"],
+    );
     let base = mean(1.0);
-    for s in [1e-6, 1e-3, 1e3, 1e6] {
+    for s in [1e-12, 1e-9, 1e-6, 1e-3, 1e3, 1e6, 1e9, 1e11] {
         let m = mean(s);
         assert!(
-            (m / base - 1.0).abs() < 0.1,
+            (m / base - 1.0).abs() < 0.01,
             "scale {s}: mean {m} against {base}"
         );
     }
@@ -1265,17 +1274,17 @@ fn scene_extent_and_light_power() {
         (
             "shape-far",
             GOOD.replace(sphere, r#"{ "type": "sphere", "center": [1e20, 0, 0],"#),
-            "shapes[0]: lies beyond ±1e18",
+            "shapes[0]: lies beyond ±1e12",
         ),
         (
             "mesh-huge",
-            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "scale": 1e10 }],"#),
-            "shapes[0]: mesh: its surface area overflows 32-bit floats",
+            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "scale": 1e13 }],"#),
+            "shapes[0]: lies beyond ±1e12 (its bounds reach 1e13)",
         ),
         (
             "mesh-far",
-            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "translate": [0, -3e18, 0] }],"#),
-            "shapes[0]: lies beyond ±1e18 (its bounds reach 3e18)",
+            GOOD.replace(sphere, r#"{ "type": "cube", "to_world": [{ "translate": [0, -3e12, 0] }],"#),
+            "shapes[0]: lies beyond ±1e12 (its bounds reach 3e12)",
         ),
         (
             "point-far",
@@ -1283,13 +1292,13 @@ fn scene_extent_and_light_power() {
                 r#"{ "type": "constant", "radiance": 1 }"#,
                 r#"{ "type": "point", "position": [0, 1e25, 0] }"#,
             ),
-            "emitters[0]: lies beyond ±1e18",
+            "emitters[0]: lies beyond ±1e12",
         ),
         (
             "area-power",
             GOOD.replace(
                 sphere,
-                r#"{ "type": "sphere", "radius": 1e17, "emitter": { "type": "area", "radiance": 1e15 },"#,
+                r#"{ "type": "sphere", "radius": 1e11, "emitter": { "type": "area", "radiance": 1e20 },"#,
             ),
             "shapes[0].emitter.radiance: the light's power",
         ),
@@ -1351,7 +1360,7 @@ fn tiny_gaussian_and_overflowing_emission() {
     let ok = GOOD
         .replace(
             light,
-            r#"{ "type": "point", "intensity": 1e20, "position": [0, 0, 1e17] }"#,
+            r#"{ "type": "point", "intensity": 1e20, "position": [0, 0, 1e11] }"#,
         )
         .replace(
             r#""height": 6 }"#,
@@ -1419,4 +1428,43 @@ fn control_characters_in_keys_stay_on_one_line() {
         &["bad.json: a\\nb\\r\\u{2028}: unknown field"],
     );
     assert!(!e.trim_end().contains(['\n', '\r']), "{e:?}");
+}
+
+#[test]
+fn numbers_beyond_f64_and_odd_lengths() {
+    let json = GOOD.replace("\"radius\": 1", "\"radius\": 1e400");
+    expect_scene_error(
+        "f64",
+        &json,
+        &["bad.json: shapes[0].radius: must be finite: the number is beyond the range of floats"],
+    );
+    let json = GOOD.replace("\"fov\": 40,", "\"focal_length\": \"1e39mm\",");
+    expect_scene_error(
+        "focal-inf",
+        &json,
+        &["bad.json: sensor.focal_length: expected a finite length > 0"],
+    );
+    let dir = scratch("obj-utf16");
+    let obj: Vec<u8> = [0xff, 0xfe]
+        .into_iter()
+        .chain(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+                .encode_utf16()
+                .flat_map(|u| u.to_le_bytes()),
+        )
+        .collect();
+    std::fs::write(dir.join("m.obj"), obj).unwrap();
+    let json = GOOD.replace(
+        "{ \"type\": \"sphere\", \"radius\": 1,",
+        "{ \"type\": \"obj\", \"filename\": \"m.obj\",",
+    );
+    std::fs::write(dir.join("s.json"), json).unwrap();
+    expect_render_error(
+        &dir,
+        "s.json",
+        &[
+            "s.json: shapes[0].filename",
+            "m.obj: the file is UTF-16 text",
+        ],
+    );
 }

@@ -7,7 +7,9 @@ mod transform;
 pub use aabb::Aabb;
 pub use frame::{Frame, coordinate_system};
 pub use glam::{Mat3, Mat4, UVec2, Vec2, Vec3, Vec3A, Vec4};
-pub use transform::{MIN_INDEPENDENCE, Transform, TransformError, independence};
+pub use transform::{
+    MIN_INDEPENDENCE, Transform, TransformError, independence, length_any, normalize_any,
+};
 
 /// A ray `o + t d`, at time `time` (seconds) inside the shutter interval.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -14,14 +14,29 @@ pub fn independence(m: &Mat4) -> f64 {
 }
 
 /// `v` normalised, or zero if it is zero or not finite; also when |v|² under- or overflows
-/// f32 (a look-at of micrometre or astronomical size), where glam's `normalize_or_zero` alone
-/// gives zero. Bit for bit `normalize_or_zero` whenever that succeeds.
-fn normalize_any(v: Vec3) -> Vec3 {
+/// f32 (a look-at, a normal or a triangle of micrometre or astronomical size), where glam's
+/// `normalize_or_zero` alone gives zero. Bit for bit `normalize_or_zero` whenever that succeeds.
+#[inline]
+pub fn normalize_any(v: Vec3) -> Vec3 {
     let n = v.normalize_or_zero();
     if n != Vec3::ZERO || v == Vec3::ZERO || !v.is_finite() {
         return n;
     }
     (v / v.abs().max_element()).normalize_or_zero()
+}
+
+/// |v|, also when |v|² under- or overflows f32; bit for bit `v.length()` when it does not.
+#[inline]
+pub fn length_any(v: Vec3) -> f32 {
+    let l2 = v.length_squared();
+    if l2.is_finite() && (l2 >= f32::MIN_POSITIVE || v == Vec3::ZERO) {
+        return l2.sqrt();
+    }
+    let m = v.abs().max_element();
+    if !m.is_finite() || m == 0.0 {
+        return if v.is_finite() { l2.sqrt() } else { f32::NAN };
+    }
+    m * (v / m).length()
 }
 
 /// Why a matrix is not a transform.

@@ -114,6 +114,20 @@ impl<'de> DeserializeSeed<'de> for Node<'_> {
     }
 }
 
+impl Node<'_> {
+    /// serde_json refuses a number beyond f64 (`1e400`) as a syntax error; name its path.
+    fn out_of_range<E: de::Error>(&self, path: String, e: E) -> E {
+        let m = e.to_string();
+        if self.found.borrow().is_none() && m.starts_with("number out of range") {
+            return self.fail(
+                path,
+                format!("must be finite: the number is beyond the range of floats ({m})"),
+            );
+        }
+        e
+    }
+}
+
 impl<'de> Visitor<'de> for Node<'_> {
     type Value = ();
 
@@ -142,16 +156,18 @@ impl<'de> Visitor<'de> for Node<'_> {
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<(), A::Error> {
         let mut i = 0usize;
-        while a
-            .next_element_seed(Node {
-                path: format!("{}[{i}]", self.path),
+        loop {
+            let path = format!("{}[{i}]", self.path);
+            let node = Node {
+                path: path.clone(),
                 found: self.found,
-            })?
-            .is_some()
-        {
-            i += 1;
+            };
+            match a.next_element_seed(node) {
+                Ok(Some(())) => i += 1,
+                Ok(None) => return Ok(()),
+                Err(e) => return Err(self.out_of_range(path, e)),
+            }
         }
-        Ok(())
     }
 
     fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<(), A::Error> {
@@ -168,10 +184,12 @@ impl<'de> Visitor<'de> for Node<'_> {
                     format!("duplicate key `{key}`: an object may state each key once"),
                 ));
             }
-            a.next_value_seed(Node {
-                path,
+            let node = Node {
+                path: path.clone(),
                 found: self.found,
-            })?;
+            };
+            a.next_value_seed(node)
+                .map_err(|e| self.out_of_range(path, e))?;
         }
         Ok(())
     }
@@ -221,6 +239,10 @@ mod tests {
         assert!(err("[-3.5e38]").1.contains("-inf"));
         assert!(err("{\"x\": 1e-50}").1.starts_with("1e-50 is too small"));
         assert_eq!(show(-4.5e38), "-4.5e38");
+        let (p, m) = err("{\"a\": [1, {\"b\": 1e400}]}");
+        assert_eq!(p, "a[1].b");
+        assert!(m.starts_with("must be finite: the number is beyond"), "{m}");
+        assert_eq!(err("[0, -1e999]").0, "[1]");
         assert!(check("[3.4e38, -3.4e38, 1e-45, 0, -0, 0.0, 1e-38, 18446744073709551615]").is_ok());
     }
 

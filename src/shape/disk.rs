@@ -52,8 +52,11 @@ impl Disk {
         let u = m.vector(Vec3::X);
         let v = m.vector(Vec3::Y);
         let c = m.point(Vec3::ZERO);
-        let n = m.normal(Vec3::Z).normalize_or_zero();
-        let (lu, lv) = (u.length(), v.length());
+        let n = crate::geometry::normalize_any(m.normal(Vec3::Z));
+        let (lu, lv) = (
+            crate::geometry::length_any(u),
+            crate::geometry::length_any(v),
+        );
         if !(c.is_finite() && lu > 0.0 && lv > 0.0 && lu.is_finite() && lv.is_finite())
             || n == Vec3::ZERO
             || !n.is_finite()

@@ -4,7 +4,7 @@
 use super::{
     PositionSample, PreliminaryIntersection, Primitive, ShapeError, ShapeType, SurfaceInteraction,
 };
-use crate::geometry::{Aabb, Ray, Transform};
+use crate::geometry::{Aabb, Ray, Transform, length_any, normalize_any};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -59,7 +59,7 @@ impl Mesh {
     /// vertices `(−1,−1), (1,−1), (−1,1), (1,1)` with uv `(0,0), (1,0), (0,1), (1,1)`, and vertex
     /// normals `normalize(to_world.normal(+z))`.
     pub fn rectangle(to_world: &Transform) -> Mesh {
-        let n = to_world.normal(Vec3::Z).normalize_or_zero();
+        let n = normalize_any(to_world.normal(Vec3::Z));
         let mut positions = Vec::with_capacity(4);
         let mut uvs = Vec::with_capacity(4);
         for i in 0..4u32 {
@@ -116,7 +116,7 @@ impl Mesh {
         const UV: [[f32; 2]; 4] = [[0., 1.], [1., 1.], [1., 0.], [0., 0.]];
         let positions = V.iter().map(|&p| to_world.point(Vec3::from(p))).collect();
         let normals = (0..24)
-            .map(|i| to_world.normal(Vec3::from(N[i / 4])).normalize_or_zero())
+            .map(|i| normalize_any(to_world.normal(Vec3::from(N[i / 4]))))
             .collect();
         let uvs = (0..24).map(|i| Vec2::from(UV[i % 4])).collect();
         let indices = (0..6u32)
@@ -145,7 +145,7 @@ impl Mesh {
         }
         if let Some(ns) = &mut self.normals {
             for n in ns.iter_mut() {
-                *n = t.normal(*n).normalize_or_zero();
+                *n = normalize_any(t.normal(*n));
             }
         }
     }
@@ -167,14 +167,19 @@ impl Mesh {
             };
             let n = (v1 - v0).cross(v2 - v0);
             let len2 = n.length_squared();
-            if len2.is_nan() || len2 <= 0.0 {
+            let n = if len2.is_finite() && len2 >= f32::MIN_POSITIVE {
+                n / len2.sqrt()
+            } else {
+                // |n|² under- or overflowed: a triangle of extreme size, not a degenerate one.
+                normalize_any(n)
+            };
+            if n == Vec3::ZERO || !n.is_finite() {
                 continue;
             }
-            let n = n / len2.sqrt();
             let v = [v0, v1, v2];
             for j in 0..3 {
-                let a = (v[(j + 1) % 3] - v[j]).normalize_or_zero();
-                let b = (v[(j + 2) % 3] - v[j]).normalize_or_zero();
+                let a = normalize_any(v[(j + 1) % 3] - v[j]);
+                let b = normalize_any(v[(j + 2) % 3] - v[j]);
                 acc[f[j] as usize] += n * unit_angle(a, b);
             }
         }
@@ -216,9 +221,10 @@ impl Mesh {
         };
         self.indices.iter().all(|&[i0, i1, i2]| {
             let [i0, i1, i2] = [i0, i1, i2].map(|i| i as usize);
-            let ng = (self.positions[i1] - self.positions[i0])
-                .cross(self.positions[i2] - self.positions[i0])
-                .normalize_or_zero();
+            let ng = normalize_any(
+                (self.positions[i1] - self.positions[i0])
+                    .cross(self.positions[i2] - self.positions[i0]),
+            );
             ng == Vec3::ZERO
                 || [i0, i1, i2]
                     .iter()
@@ -279,7 +285,7 @@ impl Mesh {
 
     pub fn triangle_area(&self, i: usize) -> f32 {
         let [p0, p1, p2] = self.triangle(i);
-        0.5 * (p1 - p0).cross(p2 - p0).length()
+        0.5 * length_any((p1 - p0).cross(p2 - p0))
     }
 
     /// Uniform point by area (Mitsuba's `Mesh::sample_position`): `u.y` picks a triangle from
@@ -296,7 +302,7 @@ impl Mesh {
             Some(t) => t[i0] * b0 + t[i1] * b.x + t[i2] * b.y,
             None => b,
         };
-        let mut ng = e0.cross(e1).normalize_or_zero();
+        let mut ng = normalize_any(e0.cross(e1));
         let mut n = match self.normals.as_ref().filter(|_| !cdf.flat) {
             Some(ns) => {
                 let n = (ns[i0] * b0 + ns[i1] * b.x + ns[i2] * b.y).normalize_or_zero();
@@ -395,7 +401,9 @@ impl ShapeType for Mesh {
     #[inline]
     fn primitive(&self, _: &AreaCdf, i: usize) -> Option<Primitive> {
         let [p0, p1, p2] = self.triangle(i);
-        ((p1 - p0).cross(p2 - p0).length_squared() > 0.0)
+        // Not exactly degenerate: |n|² > 0, or a non-zero n whose square underflows.
+        let n = (p1 - p0).cross(p2 - p0);
+        (n.length_squared() > 0.0 || (n.is_finite() && n != Vec3::ZERO))
             .then_some(Primitive::Triangle([p0, p1, p2]))
     }
 

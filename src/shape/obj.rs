@@ -24,6 +24,13 @@ pub fn load_obj(path: &Path) -> Result<Mesh, MeshError> {
 pub fn load_obj_with(path: &Path, opts: &MeshOptions) -> Result<Mesh, MeshError> {
     let name = path.display().to_string();
     let bytes = super::input::read_mesh(path)?;
+    if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
+        return Err(MeshError::new(
+            &name,
+            None,
+            "the file is UTF-16 text; save it as UTF-8 (or ASCII)",
+        ));
+    }
     let text = String::from_utf8_lossy(&bytes);
     parse_obj(&text, &name, opts)
 }

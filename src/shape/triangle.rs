@@ -320,6 +320,10 @@ pub(crate) fn interaction(
     let dp1 = p2 - p0;
     let mut ng = dp0.cross(dp1).normalize_or_zero();
     if ng == Vec3::ZERO {
+        // A triangle so small (or large) that |n|² under- or overflows f32.
+        ng = crate::geometry::normalize_any(dp0.cross(dp1));
+    }
+    if ng == Vec3::ZERO {
         ng = Vec3::Z; // unreachable for hits: degenerate triangles are not in the BVH
     }
     // Error of the interpolated p, per component: γ₇ Σ|bᵢ pᵢ| (pbrt-v4 §6.8.6; it also covers

@@ -33,9 +33,12 @@ use std::path::Path;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
-/// Largest magnitude of a world-space coordinate (geometry, lights, the camera's rays): squared
-/// distances between such points stay finite in f32 (3·(2·10¹⁸)² ≈ 1.2·10³⁷ < 3.4·10³⁸).
-pub const MAX_COORDINATE: f32 = 1e18;
+/// Largest magnitude of a world-space coordinate (geometry, lights, the camera's rays). The
+/// watertight triangle test multiplies three coordinates relative to the ray's origin (its
+/// `t·det`), which overflows f32 beyond a few 10¹² and makes every triangle miss, silently:
+/// the Cornell box renders the same image at every uniform scale from 1e-12 to 1e11
+/// (tests/bad_input.rs) and a black one at 1e15. Squared distances are then far from overflow.
+pub const MAX_COORDINATE: f32 = 1e12;
 
 /// Largest emitted spectral value at any wavelength (radiance, intensity or irradiance, per
 /// nm): the estimator multiplies emission by weights (1/pdf of the wavelengths, BSDF over pdf,
@@ -309,7 +312,7 @@ impl Builder<'_> {
         let m = b.min.abs().max(b.max.abs()).max_element();
         self.check(m <= MAX_COORDINATE, path, || {
             format!(
-                "lies beyond ±{MAX_COORDINATE:e} (its bounds reach {m:e}): distances in the scene would overflow 32-bit floats when squared"
+                "lies beyond ±{MAX_COORDINATE:e} (its bounds reach {m:e}): the triangle test's products of three coordinates would overflow 32-bit floats"
             )
         })
     }

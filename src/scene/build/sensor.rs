@@ -132,7 +132,7 @@ impl Builder<'_> {
                 "sensor.focus_distance",
                 || {
                     format!(
-                        "{f:e} times the corner rays' 1/cos θ ({:.4e}) puts the focus plane's corners beyond ±{:e}, where squared distances overflow 32-bit floats",
+                        "{f:e} times the corner rays' 1/cos θ ({:.4e}) puts the focus plane's corners beyond ±{:e}, where the triangle test's products of three coordinates overflow 32-bit floats",
                         secant as f32,
                         super::MAX_COORDINATE
                     )
@@ -177,7 +177,7 @@ impl Builder<'_> {
             let o = cam.to_world.at(time).point(glam::Vec3::ZERO);
             self.check(o.abs().max_element() <= lim, "sensor.to_world", || {
                 format!(
-                    "places the camera at {o} (time {time}), beyond ±{lim:e}: distances from there would overflow 32-bit floats when squared"
+                    "places the camera at {o} (time {time}), beyond ±{lim:e}: the triangle test's products of three coordinates would overflow 32-bit floats"
                 )
             })?;
         }
@@ -208,7 +208,7 @@ impl Builder<'_> {
                     )?;
                     self.check(ray.o.abs().max_element() <= lim, "sensor", || {
                         format!(
-                            "the camera's rays start at {}, beyond ±{lim:e}: distances from there would overflow 32-bit floats when squared",
+                            "the camera's rays start at {}, beyond ±{lim:e}: the triangle test's products of three coordinates would overflow 32-bit floats",
                             ray.o
                         )
                     })?;
@@ -243,11 +243,11 @@ impl Builder<'_> {
                     .trim()
                     .parse::<f32>()
                     .ok()
-                    .filter(|v| *v > 0.0);
+                    .filter(|v| v.is_finite() && *v > 0.0);
                 let mm = mm.ok_or_else(|| {
                     self.err(
                         "sensor.focal_length",
-                        format!("expected a length like \"50mm\", got \"{s}\""),
+                        format!("expected a finite length > 0 like \"50mm\", got \"{s}\""),
                     )
                 })?;
                 camera::focal_length_to_diagonal_fov(mm)
