@@ -37,7 +37,8 @@ impl Decomposed {
         let a = DMat3::from_mat4(m);
         // Singular as `Transform::try_new` judges it: relative to the axes' lengths, so that
         // keys at any scale decompose.
-        if !(crate::geometry::independence(&m.as_mat4()) >= crate::geometry::MIN_INDEPENDENCE) {
+        let k = crate::geometry::independence(&m.as_mat4());
+        if k.is_nan() || k < crate::geometry::MIN_INDEPENDENCE {
             return None;
         }
         // R_{k+1} = (R_k + R_k^{-T}) / 2 converges quadratically to the orthogonal polar factor.

@@ -40,7 +40,7 @@ impl Filter {
         match *self {
             Filter::Box => Ok(()),
             Filter::Gaussian { stddev } => {
-                if !(stddev >= MIN_STDDEV) || 4.0 * stddev > MAX_RADIUS {
+                if stddev.is_nan() || stddev < MIN_STDDEV || 4.0 * stddev > MAX_RADIUS {
                     Err(format!(
                         "gaussian stddev must be in [{MIN_STDDEV}, {}] px (its radius 4σ must cover half a pixel, or samples between pixel centres count for no pixel), got {stddev}",
                         MAX_RADIUS / 4.0

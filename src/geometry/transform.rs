@@ -108,7 +108,7 @@ impl Transform {
         if k.is_nan() {
             return Err(TransformError::ZeroAxis);
         }
-        if !(k >= MIN_INDEPENDENCE) {
+        if k < MIN_INDEPENDENCE {
             return Err(TransformError::Singular(k));
         }
         // f32's inverse where its determinant is a normal number (every transform of ordinary

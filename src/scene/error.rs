@@ -59,6 +59,8 @@ fn breaks_line(c: char) -> bool {
     c.is_control() || matches!(c, '\u{2028}' | '\u{2029}')
 }
 
+impl std::error::Error for SceneError {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,5 +79,3 @@ mod tests {
         assert_eq!(one_line("plain: text"), "plain: text");
     }
 }
-
-impl std::error::Error for SceneError {}
