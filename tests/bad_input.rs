@@ -1372,19 +1372,6 @@ fn tiny_gaussian_and_overflowing_emission() {
 }
 
 #[test]
-fn film_the_machine_cannot_hold() {
-    let json = GOOD.replace(
-        r#""width": 8, "height": 6"#,
-        r#""width": 32768, "height": 32768"#,
-    );
-    expect_scene_error(
-        "film-huge",
-        &json,
-        &["bad.json: sensor.film: 32768×32768 pixels need at least 100.0 GiB for the film"],
-    );
-}
-
-#[test]
 fn mesh_the_machine_cannot_hold() {
     use std::io::Write;
     let dir = scratch("mesh-memory");

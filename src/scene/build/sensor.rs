@@ -4,10 +4,6 @@ use super::{Builder, Result};
 use crate::camera::{self, Camera, FovAxis};
 use crate::scene::desc::SensorDesc;
 
-/// Bytes a film pixel takes at least: its 11 f64 sums and an RGB f32 image written from them
-/// (spectral bands and variance add more).
-const FILM_BYTES_PER_PIXEL: u64 = 11 * 8 + 3 * 4;
-
 impl Builder<'_> {
     pub(super) fn camera(&self) -> Result<Camera> {
         let p = self.desc.sensor.params();
@@ -21,20 +17,6 @@ impl Builder<'_> {
             "sensor.film.height",
             || format!("must be in [1, {max}], got {}", film.height),
         )?;
-        // The film's per-pixel sums (11 f64, `film::Film`) and the f32 image written from them
-        // must fit in half of the machine's memory, or the render would abort allocating them.
-        let pixels = film.width as u64 * film.height as u64;
-        let need = pixels * FILM_BYTES_PER_PIXEL;
-        let memory = crate::shape::input::physical_memory();
-        self.check(need <= memory / 2, "sensor.film", || {
-            format!(
-                "{}×{} pixels need at least {} for the film ({FILM_BYTES_PER_PIXEL} bytes a pixel), more than half of this machine's {} of memory",
-                film.width,
-                film.height,
-                crate::shape::input::bytes(need),
-                crate::shape::input::bytes(memory)
-            )
-        })?;
         let to_world = self.motion(&p.to_world, "sensor.to_world", |t, path| {
             let m = t.m;
             for (i, axis) in [m.x_axis, m.y_axis, m.z_axis].iter().enumerate() {
