@@ -4,7 +4,11 @@
 //! `s t` give uvs (Mitsuba's names). The `face` element needs a `vertex_indices` (or
 //! `vertex_index`) list; polygons are fan-triangulated (Mitsuba accepts only triangles). Other
 //! properties and elements are skipped. Every malformed input is an `Err`: bad header, unknown
-//! type, truncated data, trailing data, indices out of range, non-finite values, no faces.
+//! type, element counts the file's bytes cannot hold (checked before anything is read; records
+//! without properties take no bytes and are skipped), more faces than the machine's memory
+//! holds with their BVH, truncated data, trailing data, indices out of range, non-finite values,
+//! no faces. The header's lines end as its first line does (`\n`, `\r\n` or a lone `\r`), a
+//! leading UTF-8 byte-order mark is skipped, and an ASCII body may use any of the three.
 
 use super::{Mesh, MeshError, MeshOptions};
 use glam::{Vec2, Vec3};
