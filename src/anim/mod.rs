@@ -35,8 +35,10 @@ impl Decomposed {
             return None;
         }
         let a = DMat3::from_mat4(m);
-        let det = a.determinant();
-        if !(det.is_finite() && det.abs() > 1e-30) {
+        // Singular as `Transform::try_new` judges it: relative to the axes' lengths, so that
+        // keys at any scale decompose.
+        let k = crate::geometry::independence(&m.as_mat4());
+        if k.is_nan() || k < crate::geometry::MIN_INDEPENDENCE {
             return None;
         }
         // R_{k+1} = (R_k + R_k^{-T}) / 2 converges quadratically to the orthogonal polar factor.
@@ -262,6 +264,11 @@ impl AnimatedTransform {
 
     pub fn key_count(&self) -> usize {
         self.keys.len()
+    }
+
+    /// The keys' times.
+    pub fn key_times(&self) -> impl Iterator<Item = f32> + '_ {
+        self.times.iter().map(|&t| t as f32)
     }
 
     /// A box containing `b` transformed at every time (pbrt-v4's `AnimatedTransform::

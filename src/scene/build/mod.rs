@@ -33,6 +33,19 @@ use std::path::Path;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
+/// Largest magnitude of a world-space coordinate (geometry, lights, the camera's rays). The
+/// watertight triangle test multiplies three coordinates relative to the ray's origin (its
+/// `t·det`), which overflows f32 beyond a few 10¹² and makes every triangle miss, silently:
+/// the Cornell box renders the same image at every uniform scale from 1e-12 to 1e11
+/// (tests/bad_input.rs) and a black one at 1e15. Squared distances are then far from overflow.
+pub const MAX_COORDINATE: f32 = 1e12;
+
+/// Largest emitted spectral value at any wavelength (radiance, intensity or irradiance, per
+/// nm): the estimator multiplies emission by weights (1/pdf of the wavelengths, BSDF over pdf,
+/// 1/pick probability), and this leaves them 3·10⁸ of f32's range, so a sample is not lost
+/// to overflow.
+pub const MAX_EMISSION: f32 = 1e30;
+
 /// How a spectrum-valued parameter is read (docs/conventions.md §3.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Role {
@@ -53,6 +66,8 @@ struct Builder<'a> {
     named_bsdf: HashMap<String, u32>,
     /// Canonical form only: resolve keyed transforms at this time ([`canonical_at`]).
     at_time: Option<f32>,
+    /// Triangles of the meshes loaded so far (what their BVH will need).
+    triangles: std::cell::Cell<u64>,
 }
 
 /// Build the render scene from a parsed description.
@@ -73,6 +88,7 @@ impl<'a> Builder<'a> {
             bsdfs: Vec::new(),
             named_bsdf: HashMap::new(),
             at_time: None,
+            triangles: std::cell::Cell::new(0),
         }
     }
 }
@@ -98,14 +114,14 @@ impl Builder<'_> {
     }
 
     fn positive(&self, v: f32, path: &str) -> Result<f32> {
-        self.check(v.is_finite() && v > 0.0, path, || {
-            format!("must be > 0, got {}", fmt_num(v))
-        })?;
+        self.finite(v, path)?;
+        self.check(v > 0.0, path, || format!("must be > 0, got {}", fmt_num(v)))?;
         Ok(v)
     }
 
     fn non_negative(&self, v: f32, path: &str) -> Result<f32> {
-        self.check(v.is_finite() && v >= 0.0, path, || {
+        self.finite(v, path)?;
+        self.check(v >= 0.0, path, || {
             format!("must be >= 0, got {}", fmt_num(v))
         })?;
         Ok(v)
@@ -127,9 +143,12 @@ impl Builder<'_> {
         let mut black: Option<u32> = None;
         let mut grey: Option<u32> = None;
 
+        // The JSON path of each light's emission, for the checks of its derived quantities.
+        let mut light_paths = Vec::new();
         for (i, sd) in desc.shapes.iter().enumerate() {
             let path = format!("shapes[{i}]");
             let shape = self.shape(sd, &path)?;
+            self.within_extent(&shape.bounds(), &path)?;
             let c = &sd.common;
             let emitter = match &c.emitter {
                 Some(e) => Some(self.spectrum(
@@ -157,6 +176,7 @@ impl Builder<'_> {
             };
             shape_bsdf.push(bsdf);
             shape_light.push(emitter.map(|radiance| {
+                light_paths.push(format!("{path}.emitter.radiance"));
                 lights.push(Light::Area(AreaLight {
                     shape: i as u32,
                     radiance,
@@ -226,6 +246,11 @@ impl Builder<'_> {
                     })
                 }
             };
+            light_paths.push(match ed {
+                EmitterDesc::Point(_) => format!("{path}.intensity"),
+                EmitterDesc::Directional(_) => format!("{path}.irradiance"),
+                EmitterDesc::Constant(_) => format!("{path}.radiance"),
+            });
             lights.push(light);
         }
 
@@ -256,6 +281,8 @@ impl Builder<'_> {
             .map(|l| l.power(&aggregate, radius.max(1e-3)))
             .collect();
         let bounds: Vec<_> = lights.iter().map(|l| l.bounds(&aggregate)).collect();
+        let infinite: Vec<f32> = lights.iter().map(|l| l.infinite_importance()).collect();
+        self.lights_derived(&light_paths, &powers, &bounds, &infinite)?;
         let kind = match &desc.integrator {
             IntegratorDesc::Path(p) => match p.light_sampler {
                 LightSamplerDesc::Bvh => LightSamplerKind::Bvh,
@@ -264,7 +291,6 @@ impl Builder<'_> {
                 LightSamplerDesc::Uniform => LightSamplerKind::Uniform,
             },
         };
-        let infinite: Vec<f32> = lights.iter().map(|l| l.infinite_importance()).collect();
         let light_sampler = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
 
         Ok(Scene {
@@ -277,6 +303,47 @@ impl Builder<'_> {
             env_lights,
             camera,
         })
+    }
+}
+
+impl Builder<'_> {
+    /// `b` (a shape's or light's world box) lies within ±[`MAX_COORDINATE`].
+    fn within_extent(&self, b: &crate::geometry::Aabb, path: &str) -> Result<()> {
+        let m = b.min.abs().max(b.max.abs()).max_element();
+        self.check(m <= MAX_COORDINATE, path, || {
+            format!(
+                "lies beyond ±{MAX_COORDINATE:e} (its bounds reach {m:e}): the triangle test's products of three coordinates would overflow 32-bit floats"
+            )
+        })
+    }
+
+    /// What the light sampler multiplies together: each light's power (emission × area, or
+    /// × the scene's cross-section for lights at infinity), their sum, and the importance of
+    /// lights at infinity must be finite; a point light must lie within the scene's extent.
+    fn lights_derived(
+        &self,
+        paths: &[String],
+        powers: &[f32],
+        bounds: &[Option<crate::light::LightBounds>],
+        infinite: &[f32],
+    ) -> Result<()> {
+        let mut total = 0.0f64;
+        for (i, path) in paths.iter().enumerate() {
+            let p = powers[i];
+            self.check(p.is_finite() && infinite[i].is_finite(), path, || {
+                format!(
+                    "the light's power ({p:e}: its emission times its area, or the scene's cross-section for a light at infinity) overflows 32-bit floats"
+                )
+            })?;
+            if let Some(b) = &bounds[i] {
+                self.within_extent(&b.bounds, path.rsplit_once('.').map_or(path, |(p, _)| p))?;
+            }
+            total += p as f64;
+            self.check(total <= f32::MAX as f64, path, || {
+                "the lights' total power overflows 32-bit floats".into()
+            })?;
+        }
+        Ok(())
     }
 }
 
