@@ -129,8 +129,11 @@ struct Importance {
     center: Vec3,
     /// Squared radius of the bounding sphere.
     radius2: f32,
-    /// Half the box's diagonal: the floor of the squared distance (pbrt-v4).
-    half_diagonal: f32,
+    /// The floor of the squared distance: the square of half the box's diagonal. (pbrt-v4 floors
+    /// d² at half the diagonal itself, a length, which makes the picks depend on the scene's
+    /// scale: at 1e-4 the floor of a 2e-4-wide area light is 1e4 times its squared distances,
+    /// and a point light beside it took nearly every pick.)
+    half_diagonal2: f32,
     w: Vec3,
     phi: f32,
     cos_theta_o: f32,
@@ -149,7 +152,7 @@ impl Importance {
         Self {
             center,
             radius2: r * r,
-            half_diagonal: 0.5 * lb.bounds.extent().length(),
+            half_diagonal2: 0.25 * lb.bounds.extent().length_squared(),
             w: lb.w,
             phi: lb.phi,
             cos_theta_o: lb.cos_theta_o,
@@ -164,7 +167,7 @@ impl Importance {
         let d = p - self.center;
         let d2 = d
             .length_squared()
-            .max(self.half_diagonal)
+            .max(self.half_diagonal2)
             .max(f32::MIN_POSITIVE);
         let wi = d.normalize_or_zero();
         let mut cos_w = if wi == Vec3::ZERO {
@@ -751,6 +754,46 @@ mod tests {
                 let (i, pmf) = s.sample(p, n, rng.next_1d()).expect("an infinite light");
                 assert!(pmf > 0.0);
                 assert_eq!(pmf, s.pmf(p, n, i), "light {i} at {p}");
+            }
+        }
+    }
+
+    /// The picks do not depend on the scene's size: with every box and shading point scaled by
+    /// s and every power by s² (an area light's power grows with its area, a point light's
+    /// intensity must for the same irradiance), each light keeps its probability, at s = 1e-4
+    /// and 1e4 as at 1 (tests/stress.rs checks whole scaled scenes).
+    #[test]
+    fn bvh_picks_are_scale_invariant() {
+        let (powers, bounds) = mixed();
+        let infinite: Vec<f32> = (0..bounds.len())
+            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
+            .collect();
+        for kind in [LightSamplerKind::Bvh, LightSamplerKind::BvhAdaptive] {
+            let unit = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
+            for scale in [1e-4f32, 1e4] {
+                let sb: Vec<Option<LightBounds>> = bounds
+                    .iter()
+                    .map(|b| {
+                        b.map(|b| LightBounds {
+                            bounds: Aabb::new(b.bounds.min * scale, b.bounds.max * scale),
+                            phi: b.phi * scale * scale,
+                            ..b
+                        })
+                    })
+                    .collect();
+                let sp: Vec<f32> = powers.iter().map(|p| p * scale * scale).collect();
+                let scaled = LightSampler::with_infinite(kind, &sp, &sb, &infinite);
+                let mut rng = Rng::from_u64(5);
+                for _ in 0..200 {
+                    let (p, n) = random_point(&mut rng);
+                    for i in 0..bounds.len() {
+                        let (a, b) = (unit.pmf(p, n, i), scaled.pmf(p * scale, n, i));
+                        assert!(
+                            (a - b).abs() <= 1e-3 * a.max(1e-6),
+                            "{kind:?} at scale {scale}: light {i} at {p}: pmf {a} at 1, {b} scaled"
+                        );
+                    }
+                }
             }
         }
     }
