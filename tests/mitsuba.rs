@@ -1,6 +1,8 @@
-//! Agreement with Mitsuba 3.9.1: every scene with a reference in validation/references passes
-//! the block z / χ² test (p > 0.001) with |mean rel diff| < 0.5 % per channel, and the test has
-//! the power to reject a render scaled by 1.01.
+//! Agreement with Mitsuba 3.9.1: every scene of scenes/ with a reference in
+//! validation/references passes the block z / χ² test (p > 0.001) with |mean rel diff| < 0.5 %
+//! per channel, and the test has the power to reject a render scaled by 1.01. The stress scenes
+//! of scenes/stress/ (references in validation/references/stress/) are tested the same way by
+//! tests/stress.rs.
 
 mod common;
 use neumann::render::SamplerType;
@@ -9,6 +11,8 @@ use neumann::validation as cases;
 #[test]
 fn every_scene_agrees_with_mitsuba() {
     let (all, _) = cases::list(&common::repo()).unwrap();
+    // The scenes of subdirectories (scenes/stress/) have their own test file.
+    let all: Vec<_> = all.into_iter().filter(|c| !c.name.contains('/')).collect();
     assert!(!all.is_empty(), "no references in validation/references");
     let outcomes: Vec<_> = all
         .iter()

@@ -172,6 +172,11 @@ pub fn write_comparison_png(
             buf[dst..dst + 3 * w].copy_from_slice(&panel[y * w * 3..(y + 1) * w * 3]);
         }
     }
+    // A scene of a subdirectory (`stress/veach_mis`) has its PNG in the same subdirectory.
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CompareError::Invalid(format!("{}: {e}", dir.display())))?;
+    }
     png_io::write_rgb8(path, total_w, h, &buf)?;
     Ok(())
 }

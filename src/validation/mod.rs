@@ -3,6 +3,10 @@
 //! [`crate::compare`]. `neumann validate` writes the report of these outcomes; `tests/mitsuba.rs`
 //! fails on them.
 //!
+//! A scene in a subdirectory of `scenes/` (`scenes/stress/veach_mis.json`) is the case
+//! `stress/veach_mis`, with its reference in the same subdirectory of `validation/references/`
+//! and its test spp under that name.
+//!
 //! The spp of neumann's test render per scene is in `validation/test_spp.json`
 //! (`{"scene": spp}`, default [`DEFAULT_TEST_SPP`]); our variance of the mean comes from the
 //! per-pixel second moment of the box-filtered samples. That needs independent samples, so
@@ -109,14 +113,7 @@ pub fn list(repo: &Path) -> Result<(Vec<Case>, Vec<String>), String> {
         }
         Err(_) => BTreeMap::new(),
     };
-    let mut names: Vec<String> = std::fs::read_dir(repo.join("scenes"))
-        .map_err(|e| format!("{}: {e}", repo.join("scenes").display()))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-        .collect();
-    names.sort();
+    let names = scene_names(&repo.join("scenes"))?;
     let (mut with, mut without) = (Vec::new(), Vec::new());
     for name in names {
         let reference = refs.join(format!("{name}.exr"));
@@ -136,6 +133,44 @@ pub fn list(repo: &Path) -> Result<(Vec<Case>, Vec<String>), String> {
         }
     }
     Ok((with, without))
+}
+
+/// The scene names of `dir`, sorted: `x` for `dir/x.json` and `sub/x` for `dir/sub/x.json` (one
+/// level of subdirectories).
+fn scene_names(dir: &Path) -> Result<Vec<String>, String> {
+    let entries = |d: &Path| -> Result<Vec<PathBuf>, String> {
+        Ok(std::fs::read_dir(d)
+            .map_err(|e| format!("{}: {e}", d.display()))?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .collect())
+    };
+    let stem = |p: &Path| -> Option<String> {
+        p.extension()
+            .is_some_and(|e| e == "json")
+            .then(|| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .flatten()
+    };
+    let mut names = Vec::new();
+    for p in entries(dir)? {
+        if p.is_dir() {
+            let sub = p
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
+            names.extend(
+                entries(&p)?
+                    .iter()
+                    .filter_map(|q| stem(q))
+                    .map(|s| format!("{sub}/{s}")),
+            );
+        } else if let Some(s) = stem(&p) {
+            names.push(s);
+        }
+    }
+    names.sort();
+    Ok(names)
 }
 
 /// The outcome of one case.
@@ -395,5 +430,14 @@ mod tests {
         let m = cornell.reference_meta.as_ref().unwrap();
         assert_eq!(m.variant, "llvm_ad_spectral");
         assert!(m.passes >= 2);
+        // A scene of a subdirectory, with its reference in the same subdirectory.
+        let veach = cases.iter().find(|c| c.name == "stress/veach_mis").unwrap();
+        assert!(veach.scene.ends_with("scenes/stress/veach_mis.json"));
+        assert!(
+            veach
+                .reference
+                .ends_with("validation/references/stress/veach_mis.exr")
+        );
+        assert!(veach.reference_meta.is_some());
     }
 }

@@ -47,7 +47,8 @@ def parse_args(argv):
         description="Convert neumann JSON scenes to Mitsuba 3 and render reference images "
                     "(mean + variance of the mean, linear sRGB EXR). See validation/README.md.")
     ap.add_argument("scenes", nargs="*", help="scene files (neumann JSON)")
-    ap.add_argument("--all", action="store_true", help="every scenes/*.json")
+    ap.add_argument("--all", action="store_true",
+                    help="every scenes/*.json and scenes/*/*.json (e.g. scenes/stress/)")
     ap.add_argument("--spp", type=int, default=1024,
                     help="samples per pixel in total over all passes (and bands) (default 1024)")
     ap.add_argument("--passes", type=int, default=None,
@@ -64,7 +65,9 @@ def parse_args(argv):
                          "found, else scalar_spectral with a warning")
     ap.add_argument("--threads", type=int, default=None, help="drjit thread count (default: all cores)")
     ap.add_argument("--out", type=Path, default=None,
-                    help="output directory (default validation/references; --quick: a temp dir)")
+                    help="output directory (default validation/references; --quick: a temp dir); "
+                         "a scene of a subdirectory of scenes/ (scenes/stress/x.json) is written "
+                         "to the same subdirectory of it")
     ap.add_argument("--bands", type=int, default=None,
                     help="wavelength bands for dispersive scenes, equally spaced in IOR "
                          "(default 200; --quick 4); see validation/README.md")
@@ -133,6 +136,17 @@ def _jsonable(x):
     return str(x)
 
 
+def scene_subdir(f: Path) -> Path:
+    """The subdirectory of scenes/ that holds `f` (`stress` for scenes/stress/x.json; empty for
+    scenes/x.json and for files outside scenes/): its reference goes to the same subdirectory of
+    the output directory, where neumann's validation looks for it (src/validation)."""
+    try:
+        rel = f.resolve().parent.relative_to((REPO / "scenes").resolve())
+    except ValueError:
+        return Path()
+    return rel
+
+
 def main(argv=None) -> int:
     a = parse_args(sys.argv[1:] if argv is None else argv)
     if a.selftest and a.variant == "auto":
@@ -151,7 +165,8 @@ def main(argv=None) -> int:
 
     files = [Path(f) for f in a.scenes]
     if a.all:
-        files += [Path(os.path.relpath(f)) for f in sorted(glob.glob(str(REPO / "scenes" / "*.json")))]
+        files += [Path(os.path.relpath(f)) for f in sorted(glob.glob(str(REPO / "scenes" / "*.json")))
+                  + sorted(glob.glob(str(REPO / "scenes" / "*" / "*.json")))]
     if not files:
         print("error: no scenes found", file=sys.stderr)
         return 1
@@ -214,15 +229,16 @@ def main(argv=None) -> int:
                 # A band sum's variance sums the bands' (N*(P-1) degrees of freedom); a moving
                 # one's comes from its P pass sums (P-1), as a plain scene's.
                 passes = a.passes or (8 if banded and not c.animated() else 16)
+                out_f = out / scene_subdir(f)
                 meta = render_reference(c, mi, dr, spp=a.spp, passes=passes, n_bands=a.bands,
                                         band_method=a.band_method, force_bands=a.force_bands,
-                                        seed=a.seed, variant=a.variant, out_dir=out,
+                                        seed=a.seed, variant=a.variant, out_dir=out_f,
                                         extra_warnings=variant_notes,
                                         instants_requested=a.instants, frame=frame)
                 mo = meta["motion"]
                 moving = (f" ({mo['instants_per_pass']} instants per pass of the shutter "
                           f"[{mo['shutter'][0]:g}, {mo['shutter'][1]:g}])") if mo else ""
-                print(f"{f}: wrote {out / (c.name + '.exr')} (+ .var.exr, .json): "
+                print(f"{f}: wrote {out_f / (c.name + '.exr')} (+ .var.exr, .json): "
                       f"{meta['spp']} spp, {meta['passes']} passes{moving}, render {meta['render_time_s']} s, "
                       f"{meta['paths_per_s']} paths/s, total {time.perf_counter() - t0:.1f} s")
             except ConvertError as e:
