@@ -492,22 +492,25 @@ struct RenderJob<'a> {
 }
 
 impl RenderJob<'_> {
+    /// The files the render reads, named for messages.
+    fn named_inputs(&self) -> Vec<app::outputs::Named<'_>> {
+        (self.inputs.iter().enumerate())
+            .map(|(i, p)| {
+                let what = if i == 0 {
+                    "the scene file"
+                } else {
+                    "a mesh file"
+                };
+                app::outputs::Named::new(what, p)
+            })
+            .collect()
+    }
+
     /// Fail before rendering unless a frame's EXR and preview can be written
     /// ([`app::outputs::check`]).
     fn check_outputs(&self, exr: &Path, preview: Option<&Path>) -> Result<(), Failure> {
         use app::outputs::Named;
-        let inputs: Vec<Named> = (self.inputs.iter().enumerate())
-            .map(|(i, p)| {
-                Named::new(
-                    if i == 0 {
-                        "the scene file"
-                    } else {
-                        "a mesh file"
-                    },
-                    p,
-                )
-            })
-            .collect();
+        let inputs = self.named_inputs();
         let mut outputs = vec![Named::new("-o", exr)];
         outputs.extend(preview.map(|p| Named::new("--preview", p)));
         app::outputs::check(&inputs, &outputs).map_err(Failure::user)
@@ -524,6 +527,13 @@ impl RenderJob<'_> {
     fn report(&self, out: &RenderOutput) {
         if !self.args.quiet || self.args.stats {
             report(out);
+        }
+        if self.args.variance && out.spp == 1 {
+            // A --time-budget that allowed one pass of 1 spp: refused up front otherwise.
+            eprintln!(
+                "neumann: warning: --variance: only 1 spp was rendered within the budget, so the \
+                 var.* channels are NaN (the spread of one sample is undefined)"
+            );
         }
         if self.args.stats {
             let s = &out.stats;
@@ -572,18 +582,7 @@ impl RenderJob<'_> {
         let mut settings = self.settings.clone();
         {
             use app::outputs::Named;
-            let mut inputs: Vec<Named> = (self.inputs.iter().enumerate())
-                .map(|(i, p)| {
-                    Named::new(
-                        if i == 0 {
-                            "the scene file"
-                        } else {
-                            "a mesh file"
-                        },
-                        p,
-                    )
-                })
-                .collect();
+            let mut inputs = self.named_inputs();
             // Continuing the checkpoint that this render will also write is what --resume is
             // for; any other output over the checkpoint is refused.
             let resume = a.resume.as_deref();

@@ -174,7 +174,7 @@ class Runner:
         # neumann reads `fov_axis` only with `fov`; a focal length is a diagonal field of view.
         self.ok("fov_axis without fov", s2,
                 lambda c: self.expect("focal length: diagonal", c.template["sensor"]["fov_axis"] == "diagonal"))
-        self.err("bad focal", with_(s, "sensor.focal_length", "wide"), "sensor.focal_length", "a length like")
+        self.err("bad focal", with_(s, "sensor.focal_length", "wide"), "sensor.focal_length", "a finite length > 0 like")
         for ax in ["x", "y", "diagonal", "smaller", "larger"]:
             self.ok(f"fov_axis {ax}", with_(b, "sensor.fov_axis", ax))
         self.err("fov_axis bad", with_(b, "sensor.fov_axis", "z"), "sensor.fov_axis", "unknown variant")
