@@ -45,19 +45,27 @@ socket="$dir/munge/munge.socket"
 start_timeout="${NEUMANN_SLURM_START_TIMEOUT:-60}"
 sched_params="${NEUMANN_SLURM_SCHED_PARAMS-batch_sched_delay=0}"
 
-# pid_alive PIDFILE NAME: the pid in PIDFILE runs a program called NAME (so that a pid the
-# kernel gave to another process since is never signalled).
+# proc_alive PID NAME: PID runs a program called NAME (so that a pid the kernel gave to another
+# process since is never signalled).
+proc_alive() {
+    [[ "$(cat "/proc/$1/comm" 2>/dev/null)" == "$2" ]] || return 1
+    # A daemon that exited but is not reaped yet is gone: its main thread is a zombie (Z) and it
+    # has no other thread. (slurmd's main thread may exit on SIGTERM while others still run.)
+    [[ "$(awk '{print $3}' "/proc/$1/stat" 2>/dev/null)" != Z ]] && return 0
+    local tasks=("/proc/$1/task"/*)
+    ((${#tasks[@]} > 1))
+}
+
+# pid_alive PIDFILE NAME: the pid in PIDFILE is alive and runs NAME.
 pid_alive() {
     local pid
     [[ -s "$1" ]] || return 1
     pid="$(<"$1")"
-    [[ "$pid" =~ ^[0-9]+$ ]] || return 1
-    [[ "$(cat "/proc/$pid/comm" 2>/dev/null)" == "$2" ]] || return 1
-    # A daemon that exited but is not reaped yet (state Z) is gone.
-    [[ "$(awk '{print $3}' "/proc/$pid/stat" 2>/dev/null)" != Z ]]
+    [[ "$pid" =~ ^[0-9]+$ ]] && proc_alive "$pid" "$2"
 }
 
-# stop_daemon PIDFILE NAME: SIGTERM, wait up to 10 s, then SIGKILL.
+# stop_daemon PIDFILE NAME: SIGTERM, wait up to 10 s, then SIGKILL. The pid is read once: a
+# daemon removes its pid file as it begins to shut down, not when it is gone.
 stop_daemon() {
     local pid i
     if ! pid_alive "$1" "$2"; then
@@ -67,12 +75,16 @@ stop_daemon() {
     pid="$(<"$1")"
     kill -TERM "$pid" 2>/dev/null || true
     for ((i = 0; i < 100; i++)); do
-        pid_alive "$1" "$2" || break
+        proc_alive "$pid" "$2" || break
         sleep 0.1
     done
-    if pid_alive "$1" "$2"; then
-        echo "local_cluster: $2 ($pid) ignored SIGTERM; killing it" >&2
+    if proc_alive "$pid" "$2"; then
+        echo "local_cluster: $2 ($pid) ignored SIGTERM for 10 s; killing it" >&2
         kill -KILL "$pid" 2>/dev/null || true
+        for ((i = 0; i < 50; i++)); do
+            proc_alive "$pid" "$2" || break
+            sleep 0.1
+        done
     fi
     rm -f "$1"
 }
@@ -156,6 +168,10 @@ if ((${#need[@]})); then
         echo "local_cluster: apt-get install ${need[*]} failed (log: $apt_log)" >&2
         exit 3
     fi
+    for prog in slurmctld slurmd sbatch munged mungekey; do
+        command -v "$prog" >/dev/null 2>&1 ||
+            { echo "local_cluster: $prog still not on PATH after apt-get install" >&2; exit 3; }
+    done
 fi
 
 if pid_alive "$dir/run/slurmctld.pid" slurmctld; then
@@ -245,26 +261,26 @@ export SLURM_CONF="$conf"
 slurmctld -c || { log_tail "$dir/log/slurmctld.log"; die "slurmctld did not start"; }
 slurmd -N "$host" || { log_tail "$dir/log/slurmd.log"; die "slurmd did not start"; }
 
-# Wait until the node is idle (or mixed/allocated: up and taking jobs).
+# Wait until the node is idle (or mixed/allocated: up and taking jobs). A daemon that dies
+# fails the start at once; a sinfo that cannot reach the controller is cut short.
 state=""
-for ((i = 0; i < start_timeout * 2; i++)); do
-    state="$(sinfo --noheader --nodes="$host" --format=%T 2>/dev/null | head -n 1)" || true
-    case "$state" in idle* | mixed* | allocated*) break ;; esac
-    if ! pid_alive "$dir/run/slurmctld.pid" slurmctld || ! pid_alive "$dir/run/slurmd.pid" slurmd; then
-        if ((i > 10)); then
-            log_tail "$dir/log/slurmctld.log" "$dir/log/slurmd.log"
-            die "a daemon exited while starting (logs in $dir/log)"
+deadline=$((SECONDS + start_timeout))
+while :; do
+    for d in slurmctld slurmd; do
+        # The pid file appears a moment after the daemon forks.
+        if [[ -s "$dir/run/$d.pid" ]] && ! pid_alive "$dir/run/$d.pid" "$d"; then
+            log_tail "$dir/log/$d.log"
+            die "$d exited while starting (logs in $dir/log)"
         fi
+    done
+    state="$(timeout 5 sinfo --noheader --nodes="$host" --format=%T 2>/dev/null | head -n 1)" || true
+    case "$state" in idle* | mixed* | allocated*) break ;; esac
+    if ((SECONDS >= deadline)); then
+        log_tail "$dir/log/slurmctld.log" "$dir/log/slurmd.log"
+        die "node $host not idle after ${start_timeout} s (state: ${state:-none}; logs in $dir/log)"
     fi
     sleep 0.5
 done
-case "$state" in
-    idle* | mixed* | allocated*) ;;
-    *)
-        log_tail "$dir/log/slurmctld.log" "$dir/log/slurmd.log"
-        die "node $host not idle after ${start_timeout} s (state: ${state:-none}; logs in $dir/log)"
-        ;;
-esac
 echo "local_cluster: node $host $state ($node_hw) in $dir" >&2
 trap - EXIT
 print_env
