@@ -138,7 +138,7 @@ submit scenes/cornell_box.json --samples 4 --spp 16 --seed 7 --out "$out1"
 wait_jobs "$render_job" "$merge_job"
 all_in COMPLETED "$render_job" || fail "cornell_box: render tasks: $(job_states "$render_job" | tr '\n' ' ')"
 all_in COMPLETED "$merge_job" || fail "cornell_box: merge: $(job_states "$merge_job" | tr '\n' ' ')"
-n_pieces=$(find "$out1/pieces" -name 'cornell_box.*of4.piece' | wc -l)
+n_pieces=$(find "$out1/pieces" -name 'cornell_box_s*of4.piece' | wc -l)
 ((n_pieces == 4)) || fail "cornell_box: $n_pieces pieces, not 4"
 grep -q 'rays/s' "$out1"/logs/render_*_0.log ||
     fail "cornell_box: no progress or rate line in the task log"

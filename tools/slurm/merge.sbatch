@@ -10,8 +10,8 @@
 #   NEUMANN_MERGE_STATE  1: also write the merged film state, OUT/NAME[_FFFF].piece, so that
 #                        more samples can be rendered and merged into it later (default 0)
 #
-# Task t merges OUT/pieces/NAME_FFFF.*ofN.piece for frame A + t into OUT/NAME_FFFF.exr (static:
-# OUT/pieces/NAME.*ofN.piece into OUT/NAME.exr). All N pieces must be there; neumann merge
+# Task t merges OUT/pieces/NAME_FFFF_s*ofN.piece for frame A + t into OUT/NAME_FFFF.exr (static:
+# OUT/pieces/NAME_s*ofN.piece into OUT/NAME.exr). All N pieces must be there; neumann merge
 # refuses pieces of another scene, frame, resolution or version and overlapping sample ranges,
 # and merges identical duplicates once. Exit 0 only if the EXR was written.
 set -euo pipefail
@@ -47,7 +47,7 @@ fi
 pieces=()
 missing=()
 for ((k = 1; k <= ranges; k++)); do
-    p="$out/pieces/$stem.${k}of${ranges}.piece"
+    p="$out/pieces/${stem}_s${k}of${ranges}.piece"
     if [[ -f "$p" ]]; then pieces+=("$p"); else missing+=("$p"); fi
 done
 ((${#missing[@]} == 0)) || fail "${#missing[@]} of $ranges pieces missing, e.g. ${missing[0]}"

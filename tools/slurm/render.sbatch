@@ -18,11 +18,15 @@
 #
 # Task t = SLURM_ARRAY_TASK_ID (array 0..F*N-1 for F frames) renders frame A + t/N, sample
 # range t%N + 1 of N. With N = 1 it writes OUT/NAME_FFFF.exr (NAME.exr for a static scene); with
-# N > 1 OUT/pieces/NAME_FFFF.KofN.piece (NAME.KofN.piece). Threads: SLURM_CPUS_PER_TASK.
+# N > 1 OUT/pieces/NAME_FFFF_sKofN.piece (NAME_sKofN.piece), the names neumann gives pieces by
+# default. Threads: SLURM_CPUS_PER_TASK.
 #
 # A requeued or re-run task is safe: neumann writes every output to a temporary file and renames
-# it, so a killed task leaves nothing under the final name, and a rerun renders the same samples
-# bit for bit (a frame's EXR that is already complete is skipped; a piece is rewritten identical).
+# it, and a stopped render (Slurm's SIGTERM at a time limit or preemption) writes no frame and no
+# piece under its final name; a rerun renders the same samples bit for bit. A frame's EXR or
+# piece that is already complete is skipped (with --frames; a static scene's piece is rewritten,
+# identical), and a file of other settings under the name fails the task instead of being
+# overwritten.
 set -euo pipefail
 
 fail() { echo "render.sbatch: $*" >&2; exit 2; }
@@ -64,9 +68,9 @@ if ((ranges > 1)); then
     mkdir -p "$out/pieces"
     args+=(--samples "$k/$ranges")
     if [[ -n "$frame" ]]; then
-        args+=(-o "$out/pieces/${name}_%04d.${k}of${ranges}.piece")
+        args+=(-o "$out/pieces/${name}_%04d_s${k}of${ranges}.piece")
     else
-        args+=(-o "$out/pieces/${name}.${k}of${ranges}.piece")
+        args+=(-o "$out/pieces/${name}_s${k}of${ranges}.piece")
     fi
 else
     mkdir -p "$out"
