@@ -12,14 +12,13 @@
 #
 #   eval "$(tools/slurm/local_cluster.sh start)"; sinfo; …; tools/slurm/local_cluster.sh stop
 #
-# Runs as root (apt-get, and slurmd must start jobs as their user). What this container needed,
-# found by experiment (Debian bookworm, Slurm 22.05, munge 0.5.15, no systemd, cgroup v1 mounted
-# read-only): proctrack/linuxproc and task/none so that no cgroup plugin is loaded (a
-# cgroup.conf with CgroupPlugin=disabled is not understood by 22.05, and slurmd does not need
-# one when nothing uses cgroups); the node line taken from `slurmd -C`, so that slurmd finds
-# exactly the CPUs and memory it is configured with and does not drain itself; munged run
-# with --force, as root, on its own key and socket (AuthInfo and the client's MUNGE socket
-# point at it).
+# Runs as root (apt-get; slurmd starts jobs as their user). What this container needed, found by
+# experiment (Debian bookworm, Slurm 22.05.8, munge 0.5.15, no systemd, cgroup v1 mounted):
+# proctrack/linuxproc and task/none, no accounting and no job accounting gather, so that no
+# cgroup plugin is loaded and no cgroup.conf is needed; the node line from `slurmd -C`, so that
+# slurmd registers with exactly the CPUs and memory it is configured with and is not drained;
+# DefMemPerCPU, as without it a job that gives no --mem takes the node's whole memory; munged
+# on its own key and socket (AuthInfo points Slurm at it). docs/farm.md has the list.
 #
 # Exit codes: 0 done; 1 a daemon did not start or the node did not come up (the reason and the
 # log's tail on stderr); 2 bad arguments; 3 Slurm or munge cannot be installed (not root,
@@ -50,7 +49,7 @@ sched_params="${NEUMANN_SLURM_SCHED_PARAMS-batch_sched_delay=0}"
 proc_alive() {
     [[ "$(cat "/proc/$1/comm" 2>/dev/null)" == "$2" ]] || return 1
     # A daemon that exited but is not reaped yet is gone: its main thread is a zombie (Z) and it
-    # has no other thread. (slurmd's main thread may exit on SIGTERM while others still run.)
+    # has no other thread (a process whose main thread has exited while others run shows Z too).
     [[ "$(awk '{print $3}' "/proc/$1/stat" 2>/dev/null)" != Z ]] && return 0
     local tasks=("/proc/$1/task"/*)
     ((${#tasks[@]} > 1))
@@ -64,8 +63,9 @@ pid_alive() {
     [[ "$pid" =~ ^[0-9]+$ ]] && proc_alive "$pid" "$2"
 }
 
-# stop_daemon PIDFILE NAME: SIGTERM, wait up to 10 s, then SIGKILL. The pid is read once: a
-# daemon removes its pid file as it begins to shut down, not when it is gone.
+# stop_daemon PIDFILE NAME: SIGTERM, wait up to 10 s, then SIGKILL. The pid is read once:
+# slurmd removes its pid file on SIGTERM, and may take seconds more to exit (while it is still
+# trying to register with a controller that is gone).
 stop_daemon() {
     local pid i
     if ! pid_alive "$1" "$2"; then
@@ -192,7 +192,8 @@ fi
 chmod 600 "$dir/munge/munge.key"
 
 if ! pid_alive "$dir/run/munged.pid" munged; then
-    # --force: munged will not otherwise run as root. Its seed file is kept with the key.
+    # --force: start even where a parent directory's permissions are looser than munged wants
+    # (a TMPDIR without the sticky bit); the key and socket directories are ours alone anyway.
     munged --force --key-file="$dir/munge/munge.key" --socket="$socket" \
         --pid-file="$dir/run/munged.pid" --log-file="$dir/log/munged.log" \
         --seed-file="$dir/munge/munged.seed" ||
