@@ -95,6 +95,15 @@ struct RenderArgs {
     /// With --pixel: only this sample (0-based index, as a render's NaN warning lists it).
     #[arg(long, value_name = "N", requires = "pixel")]
     sample: Option<u32>,
+    /// Render the K-th (1-based) of N disjoint sample ranges of the spp, as a piece of a farm
+    /// render: a film state (-o, default SCENE_sKofN.piece) that `neumann merge` adds up with
+    /// the others into the image a single render of the spp gives.
+    #[arg(long, value_name = "K/N")]
+    samples: Option<String>,
+    /// Render only the frame's pixels [X0, X1) × [Y0, Y1), as a piece of a farm render (a film
+    /// state, as --samples; the merge of the windows is the full frame's image, bit for bit).
+    #[arg(long, value_name = "X0,X1,Y0,Y1")]
+    crop: Option<String>,
     /// Exposure multiplier for the PNG preview.
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
@@ -115,6 +124,9 @@ enum Command {
     Animate(app::animate::AnimateArgs),
     /// Compare a render with a reference (block z-test, mean relative difference).
     Compare(app::compare::CompareArgs),
+    /// Merge pieces of a farm render (render --samples K/N, --crop) into one image, weighted by
+    /// sample count; with --state, also into a film state that later merges can take.
+    Merge(app::merge::MergeArgs),
     /// Compare every scene with its Mitsuba reference; write validation/report.md and PNGs.
     Validate(app::validate::ValidateArgs),
     /// Print a scene's canonical description (JSON): every default filled in, presets, references
@@ -152,6 +164,19 @@ impl Failure {
     }
 }
 
+/// A message alone is a refusal of bad input (exit 2).
+impl From<String> for Failure {
+    fn from(msg: String) -> Self {
+        Failure::user(msg)
+    }
+}
+
+impl From<&str> for Failure {
+    fn from(msg: &str) -> Self {
+        Failure::user(msg)
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result =
@@ -159,6 +184,7 @@ fn main() -> ExitCode {
             None => render_default(),
             Some(Command::Render(args)) => run_render(&args),
             Some(Command::Animate(args)) => app::animate::run(&args).map_err(Failure::user),
+            Some(Command::Merge(args)) => app::merge::run(&args),
             Some(Command::Compare(args)) => app::compare::run(&args)
                 .map_err(Failure::user)
                 .and_then(|ok| {
@@ -314,6 +340,33 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             return Err(Failure::user(format!("{flag} does not go with --pixel")));
         }
     }
+    let samples = (a.samples.as_deref())
+        .map(app::pieces::Samples::parse)
+        .transpose()
+        .map_err(Failure::user)?;
+    let is_piece = samples.is_some() || a.crop.is_some();
+    if is_piece {
+        for (flag, given) in [
+            ("--checkpoint", a.checkpoint.is_some()),
+            ("--resume", a.resume.is_some()),
+            ("--pixel", a.pixel.is_some()),
+        ] {
+            if given {
+                return Err(Failure::user(format!(
+                    "{flag} does not go with --samples or --crop: a piece is written whole or \
+                     not at all, and a farm reruns a stopped one"
+                )));
+            }
+        }
+        if samples.is_some() && a.time_budget.is_some() {
+            return Err(Failure::user(
+                "--samples splits a fixed number of samples: give --spp, not --time-budget",
+            ));
+        }
+        if let Some(o) = &a.output {
+            app::pieces::check_piece_name(o).map_err(Failure::user)?;
+        }
+    }
     if a.variance && a.spp == Some(1) && a.time_budget.is_none() {
         return Err(Failure::user(
             "--variance needs --spp 2 or more: the spread of one sample per pixel is undefined",
@@ -357,7 +410,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         );
     }
     let budget = a.time_budget.map(Duration::from_secs_f64);
-    let opts = RenderSettings {
+    let mut opts = RenderSettings {
         spp: a.spp.unwrap_or(if budget.is_some() {
             u32::MAX
         } else {
@@ -385,9 +438,27 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             opts.sampler.name()
         );
     }
+    let crop = (a.crop.as_deref())
+        .map(|c| app::pieces::parse_crop(c, sc.camera.width, sc.camera.height))
+        .transpose()
+        .map_err(Failure::user)?;
+    if let Some(s) = samples {
+        // Samples [start, end) of the spp, laid out (zsobol) for the whole spp.
+        let (start, end) = s.range(opts.spp).map_err(Failure::user)?;
+        opts.layout_spp = Some(opts.spp);
+        opts.first_sample = start;
+        opts.spp = end;
+    }
+    opts.window = crop;
+    let window = crop.unwrap_or(neumann::film::TileRect {
+        x0: 0,
+        y0: 0,
+        x1: sc.camera.width,
+        y1: sc.camera.height,
+    });
     let film = neumann::film::FilmOptions {
-        width: sc.camera.width,
-        height: sc.camera.height,
+        width: window.width(),
+        height: window.height(),
         filter: opts.filter,
         spectral_bands: opts.spectral_bands,
     };
@@ -417,6 +488,13 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     };
     let mut inputs = vec![a.scene.clone()];
     inputs.extend(app::outputs::scene_inputs(&a.scene));
+    let piece = match is_piece {
+        true => Some(PieceJob {
+            digest: app::checkpoint::scene_digest(&a.scene, &inputs[1..]).map_err(Failure::user)?,
+            window,
+        }),
+        false => None,
+    };
     app::checkpoint::install_stop_handler();
     let job = RenderJob {
         args: a,
@@ -424,6 +502,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         scene: &sc,
         settings: opts,
         pool,
+        piece,
     };
     if let Some(p) = &a.pixel {
         // Of an animated scene, frame 0 or the first frame of --frames.
@@ -441,10 +520,12 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
             )));
         }
         // A single image, as before sequences existed: the names are taken as they are.
-        let output = a
-            .output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("{stem}.exr")));
+        let output = a.output.clone().unwrap_or_else(|| {
+            PathBuf::from(match is_piece {
+                true => app::pieces::default_name(&stem, samples, crop),
+                false => format!("{stem}.exr"),
+            })
+        });
         return job.render_single(&output, a.preview.as_deref());
     };
     let (open, close) = (sc.camera.shutter_open, sc.camera.shutter_close);
@@ -457,9 +538,11 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     }
     let output = a.output.clone().unwrap_or_else(|| {
         let stem = stem.replace('%', "%%");
-        PathBuf::from(match range {
-            Some(_) => format!("{stem}_%04d.exr"),
-            None => format!("{stem}.exr"),
+        PathBuf::from(match (range, is_piece) {
+            (Some(_), false) => format!("{stem}_%04d.exr"),
+            (None, false) => format!("{stem}.exr"),
+            (Some(_), true) => app::pieces::default_name(&format!("{stem}_%04d"), samples, crop),
+            (None, true) => app::pieces::default_name(&stem, samples, crop),
         })
     });
     let exr = FramePattern::parse(&output, "-o").map_err(Failure::user)?;
@@ -489,6 +572,16 @@ struct RenderJob<'a> {
     /// The settings of frame 0 (a sequence sets `frame` for each).
     settings: RenderSettings,
     pool: Option<rayon::ThreadPool>,
+    /// A piece of a farm render (`--samples`, `--crop`): written as a film state.
+    piece: Option<PieceJob>,
+}
+
+/// What a piece's state records besides the render.
+struct PieceJob {
+    /// The scene's digest ([`app::checkpoint::scene_digest`]).
+    digest: String,
+    /// The pixels it holds (the frame, without --crop).
+    window: neumann::film::TileRect,
 }
 
 impl RenderJob<'_> {
@@ -551,16 +644,7 @@ impl RenderJob<'_> {
             seed: settings.seed,
             render_time_s: out.seconds,
             scene_file: self.args.scene.display().to_string(),
-            frame: settings.animation.map(|a| {
-                let (shutter_open, shutter_close) = a.shutter(settings.frame);
-                FrameInfo {
-                    frame: settings.frame,
-                    frame_seed: settings.sample_seed(),
-                    fps: a.fps,
-                    shutter_open,
-                    shutter_close,
-                }
-            }),
+            frame: frame_info(settings),
         };
         ExrOptions {
             metadata: info.metadata(),
@@ -578,6 +662,9 @@ impl RenderJob<'_> {
     fn render_single(&self, output: &Path, preview: Option<&Path>) -> Result<(), Failure> {
         use app::checkpoint;
         let a = self.args;
+        if self.piece.is_some() {
+            return self.render_piece(&self.settings, output, preview);
+        }
         let ckpt = a.checkpoint.map(|_| checkpoint::path_for(output));
         let mut settings = self.settings.clone();
         {
@@ -650,17 +737,11 @@ impl RenderJob<'_> {
         let interval = a.checkpoint.map(Duration::from_secs_f64);
         let t0 = std::time::Instant::now();
         let earlier = resume.as_ref().map_or(0.0, |r| r.seconds);
+        let record = self.record(&settings, &digest);
         let write_ckpt =
             |film: &neumann::film::Film, spp: u32, stats: &neumann::integrator::Stats| {
                 let Some(c) = &ckpt else { return };
-                let info = checkpoint::info(
-                    &settings,
-                    &a.scene,
-                    &digest,
-                    spp,
-                    stats,
-                    earlier + t0.elapsed().as_secs_f64(),
-                );
+                let info = record.info(spp, stats, earlier + t0.elapsed().as_secs_f64());
                 if let Err(e) = film.write_state(c, &info) {
                     eprintln!("neumann: warning: checkpoint not written: {e}");
                 }
@@ -724,6 +805,88 @@ impl RenderJob<'_> {
             let _ = std::fs::remove_file(&own);
         }
         Ok(())
+    }
+
+    /// What the film state of a render with `settings` records (checkpoint or piece).
+    fn record<'s>(
+        &'s self,
+        settings: &'s RenderSettings,
+        digest: &'s str,
+    ) -> app::checkpoint::Record<'s> {
+        let exr = self.exr_options();
+        app::checkpoint::Record {
+            settings,
+            scene_file: &self.args.scene,
+            digest,
+            animation: frame_info(settings),
+            color: exr.color,
+            variance: exr.variance,
+            window: self.piece.as_ref().map_or(
+                neumann::film::TileRect {
+                    x0: 0,
+                    y0: 0,
+                    x1: self.scene.camera.width,
+                    y1: self.scene.camera.height,
+                },
+                |p| p.window,
+            ),
+        }
+    }
+
+    /// A piece of a farm render (`--samples`, `--crop`), checked, rendered and written as a
+    /// film state; a stopped piece writes nothing (the farm reruns it).
+    fn render_piece(
+        &self,
+        settings: &RenderSettings,
+        output: &Path,
+        preview: Option<&Path>,
+    ) -> Result<(), Failure> {
+        self.check_outputs(output, preview)?;
+        let bar = progress_bar::Bar::default();
+        let progress: &dyn Progress = if self.args.quiet { &Silent } else { &bar };
+        let out = self.render(settings, progress);
+        self.report(&out);
+        if out.interrupted {
+            return Err(Failure {
+                msg: format!(
+                    "interrupted: a piece is written whole or not at all, so {} was not \
+                     written; rerun the command",
+                    output.display()
+                ),
+                code: 130,
+            });
+        }
+        self.write(&out, settings, output, preview)
+    }
+
+    /// Whether a sequence frame's output already holds the frame, complete (skipped on rerun).
+    fn frame_existing(
+        &self,
+        path: &Path,
+        expected: &app::frames::Expected,
+        settings: &RenderSettings,
+    ) -> Result<app::frames::Existing, String> {
+        use app::frames::Existing;
+        let Some(piece) = &self.piece else {
+            return app::frames::existing(path, expected);
+        };
+        let record = self.record(settings, &piece.digest);
+        let info = record.info(settings.spp, &Default::default(), 0.0);
+        let e = app::pieces::ExpectedPiece {
+            frame: settings.frame,
+            options: neumann::film::FilmOptions {
+                width: self.scene.camera.width,
+                height: self.scene.camera.height,
+                filter: settings.filter,
+                spectral_bands: settings.spectral_bands,
+            },
+            digest: &piece.digest,
+            range: info.ranges[0].clone(),
+        };
+        Ok(match app::pieces::existing(path, &e)? {
+            true => Existing::Complete,
+            false => Existing::Absent,
+        })
     }
 
     /// `render --pixel X,Y [--sample N]`: that pixel's samples, printed, and written with -o.
@@ -833,6 +996,25 @@ impl RenderJob<'_> {
         preview: Option<&Path>,
     ) -> Result<(), Failure> {
         let preview_error = preview.and_then(|p| out.film.write_png(p, self.args.exposure).err());
+        if let Some(piece) = &self.piece {
+            // A piece: its film state (no rescue copy: a farm reruns a failed task).
+            let info = self.record(settings, &piece.digest).info(
+                settings.first_sample + out.spp,
+                &out.stats,
+                out.seconds,
+            );
+            out.film.write_state(exr, &info).map_err(|e| Failure {
+                msg: e.to_string(),
+                code: 1,
+            })?;
+            return match preview_error {
+                Some(e) => Err(Failure {
+                    msg: format!("{e} (the piece {} was written)", exr.display()),
+                    code: 1,
+                }),
+                None => Ok(()),
+            };
+        }
         let meta = self.metadata(out, settings);
         if let Err(e) = out.film.write_exr(exr, &meta) {
             let name = exr
@@ -859,6 +1041,21 @@ impl RenderJob<'_> {
             None => Ok(()),
         }
     }
+}
+
+/// The frame of a sequence `settings` renders: number, seed, fps and shutter (`None` for a
+/// scene without `animation`).
+fn frame_info(settings: &RenderSettings) -> Option<FrameInfo> {
+    settings.animation.map(|a| {
+        let (shutter_open, shutter_close) = a.shutter(settings.frame);
+        FrameInfo {
+            frame: settings.frame,
+            frame_seed: settings.sample_seed(),
+            fps: a.fps,
+            shutter_open,
+            shutter_close,
+        }
+    })
 }
 
 /// The channels the flags ask for (`--channels`, `--spectral-bands`, `--variance`).

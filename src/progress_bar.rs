@@ -3,12 +3,67 @@
 use neumann::render::{Progress, ProgressUnit};
 use std::sync::OnceLock;
 
-/// A progress bar created when the render starts, with whether it counts tiles.
+/// The progress of one image on stderr, created when the render starts: an indicatif bar on a
+/// terminal; without one (a farm's log file, a pipe), plain lines with the percentage, the rate
+/// and the ETA, at every tenth of the render and at least every 30 s.
 #[derive(Default)]
-pub struct Bar(OnceLock<(indicatif::ProgressBar, bool)>);
+pub struct Bar(OnceLock<Display>);
+
+enum Display {
+    /// The bar, and whether it counts tiles.
+    Bar(indicatif::ProgressBar, bool),
+    Lines(std::sync::Mutex<Lines>),
+}
+
+struct Lines {
+    total: u64,
+    per_tile: bool,
+    pos: u64,
+    rays_per_second: f64,
+    start: std::time::Instant,
+    last_log: std::time::Instant,
+    /// The tenths of the render logged so far.
+    tenths: u64,
+}
+
+impl Lines {
+    fn update(&mut self) {
+        let tenths = 10 * self.pos.min(self.total) / self.total;
+        if tenths > self.tenths || self.last_log.elapsed().as_secs() >= 30 {
+            self.tenths = tenths;
+            self.last_log = std::time::Instant::now();
+            let f = (self.pos as f64 / self.total as f64).min(1.0);
+            let t = self.start.elapsed().as_secs_f64();
+            let eta = match f > 0.0 {
+                true => hms(std::time::Duration::from_secs_f64(t * (1.0 - f) / f)),
+                false => "?".into(),
+            };
+            eprintln!(
+                "neumann: {:.0} %, {:.2} Mrays/s, ETA {eta}",
+                100.0 * f,
+                self.rays_per_second / 1e6
+            );
+        }
+    }
+}
 
 impl Progress for Bar {
     fn start(&self, total: u64, unit: ProgressUnit) {
+        use std::io::IsTerminal;
+        let per_tile = unit == ProgressUnit::Tiles;
+        if !std::io::stderr().is_terminal() {
+            let now = std::time::Instant::now();
+            let _ = self.0.set(Display::Lines(std::sync::Mutex::new(Lines {
+                total: total.max(1),
+                per_tile,
+                pos: 0,
+                rays_per_second: 0.0,
+                start: now,
+                last_log: now,
+                tenths: 0,
+            })));
+            return;
+        }
         let label = match unit {
             ProgressUnit::Tiles => "tiles",
             ProgressUnit::Deciseconds => "×0.1 s",
@@ -19,26 +74,43 @@ impl Progress for Bar {
         ))
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
         b.set_style(style);
-        let _ = self.0.set((b, unit == ProgressUnit::Tiles));
+        let _ = self.0.set(Display::Bar(b, per_tile));
     }
 
     fn tile_done(&self, rays_per_second: f64) {
-        if let Some((b, per_tile)) = self.0.get() {
-            b.set_message(format!("{:.2} Mrays/s", rays_per_second / 1e6));
-            if *per_tile {
-                b.inc(1);
+        match self.0.get() {
+            Some(Display::Bar(b, per_tile)) => {
+                b.set_message(format!("{:.2} Mrays/s", rays_per_second / 1e6));
+                if *per_tile {
+                    b.inc(1);
+                }
             }
+            Some(Display::Lines(l)) => {
+                let mut l = l.lock().unwrap();
+                l.rays_per_second = rays_per_second;
+                if l.per_tile {
+                    l.pos += 1;
+                    l.update();
+                }
+            }
+            None => {}
         }
     }
 
     fn set_position(&self, pos: u64) {
-        if let Some((b, _)) = self.0.get() {
-            b.set_position(pos);
+        match self.0.get() {
+            Some(Display::Bar(b, _)) => b.set_position(pos),
+            Some(Display::Lines(l)) => {
+                let mut l = l.lock().unwrap();
+                l.pos = pos;
+                l.update();
+            }
+            None => {}
         }
     }
 
     fn finish(&self) {
-        if let Some((b, _)) = self.0.get() {
+        if let Some(Display::Bar(b, _)) = self.0.get() {
             b.finish();
         }
     }
@@ -69,6 +141,7 @@ struct FrameState {
     pos: u64,
     per_tile: bool,
     last_log: std::time::Instant,
+    rays_per_second: f64,
 }
 
 impl Sequence {
@@ -96,6 +169,7 @@ impl Sequence {
                 pos: 0,
                 per_tile: true,
                 last_log: now,
+                rays_per_second: 0.0,
             }),
         }
     }
@@ -174,9 +248,10 @@ impl Sequence {
                 st.last_log = std::time::Instant::now();
                 let (f, eta) = self.fraction_eta(st);
                 eprintln!(
-                    "neumann: {}: {:.0} % of the frame; {}",
+                    "neumann: {}: {:.0} % of the frame, {:.2} Mrays/s; {}",
                     self.label(st.index, st.frame),
                     100.0 * (st.pos as f64 / st.total as f64).min(1.0),
+                    st.rays_per_second / 1e6,
                     summary(f, eta)
                 );
             }
@@ -211,6 +286,7 @@ impl Progress for Sequence {
         if st.per_tile {
             st.pos += 1;
         }
+        st.rays_per_second = rays_per_second;
         if let Some(b) = &self.bar {
             b.set_message(format!("{:.2} Mrays/s", rays_per_second / 1e6));
         }

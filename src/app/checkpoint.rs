@@ -6,7 +6,7 @@
 //! without checkpoints, writes the image of its complete passes under the output name, with its
 //! true spp in the header; a second Ctrl-C exits at once.
 
-use neumann::film::{Film, Fnv64, StateInfo};
+use neumann::film::{Film, Fnv64, FrameInfo, OutputColor, SampleRange, StateInfo, TileRect};
 use neumann::integrator::Stats;
 use neumann::render::{RenderSettings, Resume, SamplerType};
 use std::path::{Path, PathBuf};
@@ -49,28 +49,44 @@ pub fn scene_digest(scene: &Path, inputs: &[PathBuf]) -> Result<String, String> 
     Ok(h.hex())
 }
 
-/// What a checkpoint of `settings` at `spp` records.
-pub fn info(
-    settings: &RenderSettings,
-    scene_file: &Path,
-    digest: &str,
-    spp: u32,
-    stats: &Stats,
-    seconds: f64,
-) -> StateInfo {
-    StateInfo {
-        version: neumann::film::VERSION.into(),
-        scene_digest: digest.into(),
-        scene_file: scene_file.display().to_string(),
-        spp,
-        seed: settings.seed,
-        sampler: settings.sampler.name().into(),
-        layout_spp: settings.sampler_spp(),
-        frame: settings.frame,
-        seconds,
-        paths: stats.paths,
-        rays: stats.rays,
-        shadow_rays: stats.shadow_rays,
+/// What the state of a render of `settings` records when its film holds the samples
+/// `[settings.first_sample, end)` of `window`: a checkpoint, or a piece of a farm render.
+pub struct Record<'a> {
+    pub settings: &'a RenderSettings,
+    pub scene_file: &'a Path,
+    pub digest: &'a str,
+    /// The frame's seed, fps and shutter, for an animated scene.
+    pub animation: Option<FrameInfo>,
+    pub color: OutputColor,
+    pub variance: bool,
+    pub window: TileRect,
+}
+
+impl Record<'_> {
+    pub fn info(&self, end: u32, stats: &Stats, seconds: f64) -> StateInfo {
+        let s = self.settings;
+        StateInfo {
+            version: neumann::film::VERSION.into(),
+            scene_digest: self.digest.into(),
+            scene_file: self.scene_file.display().to_string(),
+            sampler: s.sampler.name().into(),
+            layout_spp: s.sampler_spp(),
+            frame: s.frame,
+            animation: self.animation,
+            color: self.color,
+            variance: self.variance,
+            seconds,
+            paths: stats.paths,
+            rays: stats.rays,
+            shadow_rays: stats.shadow_rays,
+            ranges: vec![SampleRange {
+                seed: s.seed,
+                start: s.first_sample,
+                end,
+                window: self.window,
+                id: String::new(),
+            }],
+        }
     }
 }
 
@@ -107,13 +123,22 @@ pub fn load(
             info.scene_file
         ));
     }
-    if (film.width(), film.height()) != (width, height) {
+    let o = film.options();
+    if (o.width, o.height) != (width, height) {
         return refuse(format!(
             "a {}×{} film, the scene's is {width}×{height}",
-            film.width(),
-            film.height()
+            o.width, o.height
         ));
     }
+    let range = match info.single() {
+        Some(r) if r.start == 0 && film.is_full_frame() => r.clone(),
+        _ => {
+            return refuse(
+                "a piece of a farm render (a sample range or crop), not a checkpoint: merge                  pieces with `neumann merge`"
+                    .into(),
+            );
+        }
+    };
     if film.options().spectral_bands != asked.spectral_bands {
         return refuse(format!(
             "has {} spectral bands: give --spectral-bands {} as the render it continues",
@@ -129,10 +154,10 @@ pub fn load(
         "zsobol" => SamplerType::ZSobol,
         other => return refuse(format!("unknown sampler `{other}`")),
     };
-    if asked.seed.is_some_and(|s| s != info.seed) {
+    if asked.seed.is_some_and(|s| s != range.seed) {
         return refuse(format!(
             "rendered with seed {}: drop --seed, or give that one",
-            info.seed
+            range.seed
         ));
     }
     if asked.sampler.is_some_and(|s| s != sampler) {
@@ -155,12 +180,12 @@ pub fn load(
             info.layout_spp, settings.spp
         ));
     }
-    settings.seed = info.seed;
+    settings.seed = range.seed;
     settings.sampler = sampler;
     settings.layout_spp = Some(info.layout_spp);
     Ok(Resume {
         film,
-        spp: info.spp,
+        spp: range.end,
         stats: Stats {
             paths: info.paths,
             rays: info.rays,

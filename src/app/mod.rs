@@ -7,7 +7,9 @@ pub mod checkpoint;
 pub mod compare;
 pub mod frames;
 pub mod limits;
+pub mod merge;
 pub mod outputs;
+pub mod pieces;
 pub mod sequence;
 pub mod validate;
 

@@ -7,7 +7,7 @@
 //! EXR last, each atomically, so a sequence stopped at any moment leaves only complete frames
 //! under final names and the same command resumes it.
 
-use super::frames::{Existing, Expected, FramePattern, FrameRange, existing};
+use super::frames::{Existing, Expected, FramePattern, FrameRange};
 use crate::progress_bar::{Sequence, hms};
 use crate::{Failure, RenderJob};
 use neumann::film::Image;
@@ -75,7 +75,7 @@ pub fn run(
             frame_seed: f.settings.sample_seed(),
             channels: &channels,
         };
-        match existing(&f.exr, &expected).map_err(Failure::user)? {
+        match (job.frame_existing(&f.exr, &expected, &f.settings)).map_err(Failure::user)? {
             Existing::Absent => todo.push(f),
             Existing::Complete => done.push(f),
         }

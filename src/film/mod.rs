@@ -76,7 +76,7 @@ pub use exr_io::{
 };
 pub use filter::Filter;
 pub use image::{Image, MetaValue};
-pub use state::{Fnv64, STATE_FORMAT, StateInfo};
+pub use state::{Fnv64, STATE_FORMAT, SampleRange, StateHeader, StateInfo};
 
 use crate::spectrum::{LAMBDA_MAX, LAMBDA_MIN, N_LAMBDA, SampledSpectrum, SampledWavelengths};
 use color::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, rgb_bar};
@@ -177,7 +177,8 @@ pub struct RenderInfo {
 /// What a frame of a sequence records besides [`RenderInfo`]: which frame, the seed its camera
 /// samples were drawn with, and its shutter in scene time. A sequence resumes by reading these
 /// back (`neumann.frame`, `neumann.frameSeed`), so they are the file's identity as a frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FrameInfo {
     pub frame: u32,
     /// The seed derived from (seed, frame) (`render::frame_seed`).
@@ -242,13 +243,44 @@ impl RenderInfo {
 /// The neumann version string written as `neumann.version`.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// A rectangle of pixels `[x0, x1) × [y0, y1)` in which a tile generates its samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`: where a tile generates its samples, or the
+/// window of the frame a film holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct TileRect {
     pub x0: u32,
     pub y0: u32,
     pub x1: u32,
     pub y1: u32,
+}
+
+impl TileRect {
+    pub fn width(&self) -> u32 {
+        self.x1.saturating_sub(self.x0)
+    }
+    pub fn height(&self) -> u32 {
+        self.y1.saturating_sub(self.y0)
+    }
+    pub fn pixels(&self) -> u64 {
+        self.width() as u64 * self.height() as u64
+    }
+    #[inline]
+    pub fn contains(&self, p: UVec2) -> bool {
+        p.x >= self.x0 && p.x < self.x1 && p.y >= self.y0 && p.y < self.y1
+    }
+    pub fn contains_rect(&self, r: &TileRect) -> bool {
+        r.x0 >= self.x0 && r.y0 >= self.y0 && r.x1 <= self.x1 && r.y1 <= self.y1
+    }
+    /// Whether the two share a pixel.
+    pub fn overlaps(&self, r: &TileRect) -> bool {
+        self.x0 < r.x1 && r.x0 < self.x1 && self.y0 < r.y1 && r.y0 < self.y1
+    }
+}
+
+impl std::fmt::Display for TileRect {
+    /// As `--crop` takes it: `X0,X1,Y0,Y1`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.x1, self.y0, self.y1)
+    }
 }
 
 // Per-pixel accumulator layout (f64 each): Σw, Σw², Σw·(R,G,B), Σw·(RR, GG, BB, RG, RB, GB),
@@ -383,10 +415,21 @@ impl SampleValue {
 }
 
 /// The accumulated image: per-pixel sums in `f64` (see the module docs for the layout rule).
+///
+/// A film holds a window of the frame `options.width × options.height` (all of it, unless made
+/// by [`Film::with_window`]): the pixels a crop of a farm render keeps. Its images and per-pixel
+/// accessors are the window's (`width × height`, coordinates relative to the window's corner);
+/// [`Film::tile`] and [`Film::tile_rects`] speak in frame pixels, and a window film's tiles
+/// generate samples in the window widened by the filter margin, so that every sample that
+/// reaches the window's pixels is drawn: the window's sums are then those of the full frame's
+/// film, bit for bit (see `crop_windows_assemble_the_full_film_exactly`).
 #[derive(Clone, Debug)]
 pub struct Film {
+    /// The window's size.
     width: u32,
     height: u32,
+    /// The window, in frame pixels.
+    window: TileRect,
     options: FilmOptions,
     splat: Splatter,
     data: Vec<f64>,
@@ -404,6 +447,9 @@ pub struct FilmTile {
     by: u32,
     bw: u32,
     bh: u32,
+    /// The film's window: samples generated outside it (in the margin) are splatted but not
+    /// counted, so that assembled windows count every sample once.
+    window: TileRect,
     splat: Splatter,
     data: Vec<f64>,
     samples: u64,
@@ -414,18 +460,40 @@ impl Film {
     /// A black film. Panics on a zero size or an invalid filter (the scene parser validates both
     /// and reports them with their JSON path).
     pub fn new(options: FilmOptions) -> Self {
+        let full = TileRect {
+            x0: 0,
+            y0: 0,
+            x1: options.width,
+            y1: options.height,
+        };
+        Self::with_window(options, full)
+    }
+
+    /// A black film holding the pixels `window` of the frame `options` describes. Panics on an
+    /// empty window or one outside the frame (the command line checks `--crop`).
+    pub fn with_window(options: FilmOptions, window: TileRect) -> Self {
         assert!(
             options.width > 0 && options.height > 0,
             "film size must be positive"
+        );
+        assert!(
+            window.x0 < window.x1
+                && window.y0 < window.y1
+                && window.x1 <= options.width
+                && window.y1 <= options.height,
+            "window {window:?} outside the {}×{} frame",
+            options.width,
+            options.height
         );
         if let Err(e) = options.filter.validate() {
             panic!("{e}");
         }
         let splat = Splatter::new(options.filter, options.spectral_bands);
-        let n = options.width as usize * options.height as usize;
+        let n = window.width() as usize * window.height() as usize;
         Self {
-            width: options.width,
-            height: options.height,
+            width: window.width(),
+            height: window.height(),
+            window,
             options,
             splat,
             data: vec![0.0; n * splat.stride],
@@ -445,11 +513,21 @@ impl Film {
         pixels * (stride * 8 + planes * 4 + 3)
     }
 
+    /// The width of the film's image: its window's (the frame's, unless made by
+    /// [`Film::with_window`]).
     pub fn width(&self) -> u32 {
         self.width
     }
     pub fn height(&self) -> u32 {
         self.height
+    }
+    /// The pixels of the frame the film holds.
+    pub fn window(&self) -> TileRect {
+        self.window
+    }
+    /// Whether the film holds the whole frame.
+    pub fn is_full_frame(&self) -> bool {
+        (self.width, self.height) == (self.options.width, self.options.height)
     }
     pub fn options(&self) -> &FilmOptions {
         &self.options
@@ -478,44 +556,63 @@ impl Film {
             .collect()
     }
 
-    /// Tiles of `size × size` pixels (smaller at the right and bottom edges) covering the film,
-    /// in row-major order — the order [`Film::merge_tiles`] merges in.
+    /// The frame pixels whose samples can reach the window: the window widened by the filter
+    /// margin, within the frame.
+    pub fn source_rect(&self) -> TileRect {
+        let (w, m) = (self.window, self.options.filter.margin());
+        TileRect {
+            x0: w.x0.saturating_sub(m),
+            y0: w.y0.saturating_sub(m),
+            x1: (w.x1.saturating_add(m)).min(self.options.width),
+            y1: (w.y1.saturating_add(m)).min(self.options.height),
+        }
+    }
+
+    /// Tiles covering [`Film::source_rect`] (all of the frame for a full film): the cells of
+    /// the frame's grid of `size × size` pixels (smaller at the right and bottom edges),
+    /// clipped to it, in row-major order — the order [`Film::merge_tiles`] merges in. A window's
+    /// tiles are the full frame's cells cut down, so each pixel of the window receives the same
+    /// sums in the same order as in the full frame.
     pub fn tile_rects(&self, size: u32) -> Vec<TileRect> {
         assert!(size > 0);
+        let src = self.source_rect();
         let mut v = Vec::new();
-        for y0 in (0..self.height).step_by(size as usize) {
-            for x0 in (0..self.width).step_by(size as usize) {
+        let (gx0, gy0) = (src.x0 - src.x0 % size, src.y0 - src.y0 % size);
+        for y0 in (gy0..src.y1).step_by(size as usize) {
+            for x0 in (gx0..src.x1).step_by(size as usize) {
                 v.push(TileRect {
-                    x0,
-                    y0,
-                    x1: (x0 + size).min(self.width),
-                    y1: (y0 + size).min(self.height),
+                    x0: x0.max(src.x0),
+                    y0: y0.max(src.y0),
+                    x1: (x0 + size).min(src.x1),
+                    y1: (y0 + size).min(src.y1),
                 });
             }
         }
         v
     }
 
-    /// An empty tile for samples generated in pixels `[x0, x1) × [y0, y1)`.
+    /// An empty tile for samples generated in frame pixels `[x0, x1) × [y0, y1)`, which must lie
+    /// in [`Film::source_rect`].
     pub fn tile(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> FilmTile {
+        let src = self.source_rect();
         assert!(
-            x0 < x1 && y0 < y1 && x1 <= self.width && y1 <= self.height,
-            "tile [{x0}, {x1}) × [{y0}, {y1}) outside the {}×{} film",
-            self.width,
-            self.height
+            x0 < x1 && y0 < y1 && x0 >= src.x0 && y0 >= src.y0 && x1 <= src.x1 && y1 <= src.y1,
+            "tile [{x0}, {x1}) × [{y0}, {y1}) outside the film's pixels {src:?}"
         );
-        let m = self.options.filter.margin();
-        let bx = x0.saturating_sub(m);
-        let by = y0.saturating_sub(m);
-        let bw = (x1 + m).min(self.width) - bx;
-        let bh = (y1 + m).min(self.height) - by;
+        let (m, w) = (self.options.filter.margin(), self.window);
+        // The accumulation buffer: the rect with the filter's margin, within the window.
+        let bx = x0.saturating_sub(m).max(w.x0);
+        let by = y0.saturating_sub(m).max(w.y0);
+        let bw = (x1.saturating_add(m)).min(w.x1).max(bx + 1) - bx;
+        let bh = (y1.saturating_add(m)).min(w.y1).max(by + 1) - by;
         FilmTile {
             rect: TileRect { x0, y0, x1, y1 },
-            index: y0 as u64 * self.width as u64 + x0 as u64,
+            index: y0 as u64 * self.options.width as u64 + x0 as u64,
             bx,
             by,
             bw,
             bh,
+            window: w,
             splat: self.splat,
             data: vec![0.0; bw as usize * bh as usize * self.splat.stride],
             samples: 0,
@@ -526,18 +623,22 @@ impl Film {
     /// Adds one tile's sums. Deterministic on its own only for the box filter; use
     /// [`Film::merge_tiles`] to merge a pass (see the module docs).
     pub fn merge_tile(&mut self, tile: FilmTile) {
+        let w = self.window;
         assert!(
             tile.splat.stride == self.splat.stride
                 && tile.splat.filter == self.splat.filter
-                && tile.bx + tile.bw <= self.width
-                && tile.by + tile.bh <= self.height,
+                && tile.window == w
+                && tile.bx >= w.x0
+                && tile.by >= w.y0
+                && tile.bx + tile.bw <= w.x1
+                && tile.by + tile.bh <= w.y1,
             "tile comes from a different film"
         );
         let s = self.splat.stride;
         let row = tile.bw as usize * s;
         for ty in 0..tile.bh as usize {
-            let fy = tile.by as usize + ty;
-            let dst0 = (fy * self.width as usize + tile.bx as usize) * s;
+            let fy = (tile.by - w.y0) as usize + ty;
+            let dst0 = (fy * self.width as usize + (tile.bx - w.x0) as usize) * s;
             let dst = &mut self.data[dst0..dst0 + row];
             let src = &tile.data[ty * row..(ty + 1) * row];
             for (d, v) in dst.iter_mut().zip(src) {
@@ -557,17 +658,33 @@ impl Film {
         }
     }
 
-    /// Adds another film's sums (e.g. a separately rendered pass). Same size and options required.
+    /// Adds another film's sums (a separately rendered pass, or a piece of a farm render) to
+    /// the pixels of its window. The same frame and options are required, and its window must
+    /// lie within this one's ([`Film::can_merge`]).
     pub fn merge_film(&mut self, other: &Film) {
         assert!(
-            self.options == other.options,
-            "cannot merge films with different options"
+            self.can_merge(other),
+            "cannot merge films of different frames"
         );
-        for (d, v) in self.data.iter_mut().zip(&other.data) {
-            *d += v;
+        let s = self.splat.stride;
+        let (w, o) = (self.window, other.window);
+        let row = other.width as usize * s;
+        for y in 0..other.height as usize {
+            let dy = (o.y0 - w.y0) as usize + y;
+            let d0 = (dy * self.width as usize + (o.x0 - w.x0) as usize) * s;
+            let dst = &mut self.data[d0..d0 + row];
+            for (d, v) in dst.iter_mut().zip(&other.data[y * row..(y + 1) * row]) {
+                *d += v;
+            }
         }
         self.samples += other.samples;
         self.nonfinite += other.nonfinite;
+    }
+
+    /// Whether [`Film::merge_film`] can add `other`: the same frame and options, and a window
+    /// within this one's.
+    pub fn can_merge(&self, other: &Film) -> bool {
+        self.options == other.options && self.window.contains_rect(&other.window)
     }
 
     #[inline]
@@ -797,11 +914,13 @@ impl FilmTile {
             "sample of pixel {pixel} outside tile {:?}",
             self.rect
         );
+        // Samples of the margin around a window are counted by the window they belong to.
+        let own = self.window.contains(pixel);
         let Some(v) = SampleValue::new(&self.splat, wl, l) else {
-            self.nonfinite += 1;
+            self.nonfinite += own as u64;
             return false;
         };
-        self.samples += 1;
+        self.samples += own as u64;
         let s = self.splat.stride;
         match self.splat.filter {
             Filter::Box => {

@@ -1,23 +1,30 @@
 //! The film's whole state as a file: what a checkpoint holds (`render --checkpoint`, resumed with
-//! `--resume`), and the one format for pieces of a render that are merged later.
+//! `--resume`), and the one format of the pieces of a farm render (`render --samples K/N`,
+//! `--crop`) that `neumann merge` adds up.
 //!
 //! Layout: the magic line `neumann film state\n`, a little-endian `u64` byte length, that many
 //! bytes of a JSON header, then the film's per-pixel sums as little-endian `f64` (every
 //! channel: RGB sums, their second moments, the filter weight, spectral bands; see
-//! [`super::Film`]). The header holds the film options, the sample counts, a 64-bit FNV-1a
-//! checksum of the payload (a truncated or damaged file is refused, never half-read) and
-//! whatever the writer records about the render ([`StateInfo`]): spp, seed, sampler, scene
-//! digest, neumann version. Written atomically like every output.
+//! [`super::Film`]), for the pixels of its window, row by row. The header holds the frame's
+//! size, the window, the film options, the sample counts, a 64-bit FNV-1a checksum of the
+//! payload (a truncated or damaged file is refused, never half-read) and what the writer records
+//! about the render ([`StateInfo`]): which sample ranges of which pixels at which seed it holds,
+//! sampler, frame and shutter, scene digest, neumann version, channels asked for. Written
+//! atomically like every output.
 
-use super::{Film, FilmError, FilmOptions, Filter, Splatter, atomic::write_atomic};
+use super::{
+    Film, FilmError, FilmOptions, Filter, FrameInfo, OutputColor, Splatter, TileRect,
+    atomic::write_atomic,
+};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 use std::path::Path;
 
 const MAGIC: &[u8] = b"neumann film state\n";
 
-/// Format version of the file (bumped when the payload's meaning changes).
-pub const STATE_FORMAT: u32 = 1;
+/// Format version of the file (bumped when the payload's meaning changes). Format 2 added the
+/// window and the sample ranges.
+pub const STATE_FORMAT: u32 = 2;
 
 /// What a state file records about the render besides the film itself.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,29 +37,86 @@ pub struct StateInfo {
     pub scene_digest: String,
     /// The scene file, as given on the command line (for messages).
     pub scene_file: String,
-    /// Complete samples per pixel in the film: samples `[0, spp)` of every pixel.
-    pub spp: u32,
-    pub seed: u64,
     /// `independent` or `zsobol`.
     pub sampler: String,
     /// The spp the sampler laid the samples out for (zsobol's index layout).
     pub layout_spp: u32,
-    /// Frame of an animated scene.
+    /// Frame of an animated scene (0 otherwise).
     pub frame: u32,
-    /// Render time spent so far, seconds.
+    /// An animated scene's frame: its seed, fps and shutter (what its EXR header records).
+    pub animation: Option<FrameInfo>,
+    /// The colour channels and variance the render asked for (what a merged EXR writes).
+    pub color: OutputColor,
+    pub variance: bool,
+    /// Render time spent so far, seconds (summed over merged pieces).
     pub seconds: f64,
     /// Paths, rays and shadow rays traced so far.
     pub paths: u64,
     pub rays: u64,
     pub shadow_rays: u64,
+    /// The samples the film holds: one range for a render, a checkpoint or a piece; the
+    /// ranges of every piece for a merged state.
+    pub ranges: Vec<SampleRange>,
 }
 
+/// Samples `[start, end)` of every pixel of `window`, drawn with `seed` (the user's seed; an
+/// animated scene derives each frame's from it).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleRange {
+    pub seed: u64,
+    pub start: u32,
+    pub end: u32,
+    pub window: TileRect,
+    /// The checksum of the payload of the file this range was first written in: the identity
+    /// by which `neumann merge` recognises a piece it has already merged (renders are
+    /// deterministic, so a rerun task writes the same piece). Empty until written.
+    #[serde(default)]
+    pub id: String,
+}
+
+impl SampleRange {
+    pub fn spp(&self) -> u32 {
+        self.end - self.start
+    }
+
+    /// Whether the two hold a common sample: the same seed, a common pixel and a common sample
+    /// index (samples are a pure function of seed, pixel and index, see `sampling`).
+    pub fn overlaps(&self, o: &SampleRange) -> bool {
+        self.seed == o.seed
+            && self.start < o.end
+            && o.start < self.end
+            && self.window.overlaps(&o.window)
+    }
+}
+
+impl StateInfo {
+    /// The one range of a render or a checkpoint (`None` for a merged state of several).
+    pub fn single(&self) -> Option<&SampleRange> {
+        match self.ranges.as_slice() {
+            [r] => Some(r),
+            _ => None,
+        }
+    }
+}
+
+/// A state file's header: everything but the per-pixel sums ([`Film::read_state_header`]).
+#[derive(Clone, Debug)]
+pub struct StateHeader {
+    pub options: FilmOptions,
+    pub window: TileRect,
+    /// The payload's checksum.
+    pub checksum: String,
+    pub info: StateInfo,
+}
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Header {
     format: u32,
+    /// The frame's size, and the window of it the file holds.
     width: u32,
     height: u32,
+    window: TileRect,
     /// `box`, or the Gaussian's standard deviation in pixels.
     filter: FilterState,
     spectral_bands: u32,
@@ -91,16 +155,22 @@ impl Fnv64 {
 }
 
 impl Film {
-    /// Writes the film's state with `info` to `path`, atomically.
+    /// Writes the film's state with `info` to `path`, atomically. Ranges without an id get
+    /// the payload's checksum as theirs.
     pub fn write_state(&self, path: &Path, info: &StateInfo) -> Result<(), FilmError> {
         let mut sum = Fnv64::default();
         for v in &self.data {
             sum.update(&v.to_le_bytes());
         }
+        let mut info = info.clone();
+        for r in info.ranges.iter_mut().filter(|r| r.id.is_empty()) {
+            r.id = sum.hex();
+        }
         let header = Header {
             format: STATE_FORMAT,
-            width: self.width,
-            height: self.height,
+            width: self.options.width,
+            height: self.options.height,
+            window: self.window,
             filter: match self.options.filter {
                 Filter::Box => FilterState::Box,
                 Filter::Gaussian { stddev } => FilterState::Gaussian { stddev },
@@ -110,7 +180,7 @@ impl Film {
             nonfinite: self.nonfinite,
             values: self.data.len() as u64,
             checksum: sum.hex(),
-            info: info.clone(),
+            info,
         };
         let json = serde_json::to_vec(&header).map_err(|e| FilmError::write(path, e))?;
         write_atomic(path, |w| {
@@ -133,60 +203,12 @@ impl Film {
     /// Reads a state file: the film and what its writer recorded. Anything that is not a whole
     /// state file of this format is refused with one line naming the file.
     pub fn read_state(path: &Path) -> Result<(Film, StateInfo), FilmError> {
+        let (h, mut f, payload_start) = read_header(path)?;
         let err = |e: String| FilmError::read(path, e);
-        let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
-        if !meta.is_file() {
-            return Err(err(format!(
-                "is {}, not a checkpoint file",
-                super::atomic::describe_type(meta.file_type())
-            )));
-        }
-        let mut f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-        let mut magic = vec![0u8; MAGIC.len()];
-        if f.read_exact(&mut magic).is_err() || magic != MAGIC {
-            return Err(err("not a neumann film state (checkpoint) file".into()));
-        }
-        let mut len = [0u8; 8];
-        f.read_exact(&mut len)
-            .map_err(|_| err("truncated header".into()))?;
-        let len = u64::from_le_bytes(len);
-        if len > (1 << 20) || MAGIC.len() as u64 + 8 + len > meta.len() {
-            return Err(err("damaged header".into()));
-        }
-        let mut json = vec![0u8; len as usize];
-        f.read_exact(&mut json)
-            .map_err(|_| err("truncated header".into()))?;
-        let h: Header =
-            serde_json::from_slice(&json).map_err(|e| err(format!("damaged header: {e}")))?;
-        if h.format != STATE_FORMAT {
-            return Err(err(format!(
-                "state format {} (this neumann reads format {STATE_FORMAT})",
-                h.format
-            )));
-        }
-        let filter = match h.filter {
-            FilterState::Box => Filter::Box,
-            FilterState::Gaussian { stddev } => Filter::Gaussian { stddev },
-        };
-        if h.width == 0 || h.height == 0 || filter.validate().is_err() || h.spectral_bands > 470 {
-            return Err(err("damaged header: film options out of range".into()));
-        }
-        let options = FilmOptions {
-            width: h.width,
-            height: h.height,
-            filter,
-            spectral_bands: h.spectral_bands,
-        };
-        let splat = Splatter::new(filter, h.spectral_bands);
-        let values = h.width as u64 * h.height as u64 * splat.stride as u64;
-        let payload_len = MAGIC.len() as u64 + 8 + len + values * 8;
-        if h.values != values || meta.len() != payload_len {
-            return Err(err(format!(
-                "truncated or damaged: {} bytes, the header describes {payload_len}",
-                meta.len()
-            )));
-        }
-        let mut film = Film::new(options);
+        use std::io::{Seek, SeekFrom};
+        f.seek(SeekFrom::Start(payload_start))
+            .map_err(|e| err(e.to_string()))?;
+        let mut film = Film::with_window(h.options, h.window);
         let mut sum = Fnv64::default();
         let mut chunk = vec![0u8; 1 << 16];
         for part in film.data.chunks_mut(1 << 13) {
@@ -205,6 +227,111 @@ impl Film {
         film.nonfinite = h.nonfinite;
         Ok((film, h.info))
     }
+
+    /// Reads only the header of a state file (its size and checks are those of
+    /// [`Film::read_state`], except the payload's checksum): what `neumann merge` checks every
+    /// piece against before it adds any.
+    pub fn read_state_header(path: &Path) -> Result<StateHeader, FilmError> {
+        let (h, _, _) = read_header(path)?;
+        Ok(StateHeader {
+            options: h.options,
+            window: h.window,
+            checksum: h.checksum,
+            info: h.info,
+        })
+    }
+}
+
+struct ParsedHeader {
+    options: FilmOptions,
+    window: TileRect,
+    samples: u64,
+    nonfinite: u64,
+    checksum: String,
+    info: StateInfo,
+}
+
+/// The header of a state file, the open file and where its payload starts.
+fn read_header(path: &Path) -> Result<(ParsedHeader, std::fs::File, u64), FilmError> {
+    let err = |e: String| FilmError::read(path, e);
+    let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(err(format!(
+            "is {}, not a film state (checkpoint or piece) file",
+            super::atomic::describe_type(meta.file_type())
+        )));
+    }
+    let mut f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let mut magic = vec![0u8; MAGIC.len()];
+    if f.read_exact(&mut magic).is_err() || magic != MAGIC {
+        return Err(err(
+            "not a neumann film state (checkpoint or piece) file".into()
+        ));
+    }
+    let mut len = [0u8; 8];
+    f.read_exact(&mut len)
+        .map_err(|_| err("truncated header".into()))?;
+    let len = u64::from_le_bytes(len);
+    if len > (1 << 26) || MAGIC.len() as u64 + 8 + len > meta.len() {
+        return Err(err("damaged header".into()));
+    }
+    let mut json = vec![0u8; len as usize];
+    f.read_exact(&mut json)
+        .map_err(|_| err("truncated header".into()))?;
+    let h: Header =
+        serde_json::from_slice(&json).map_err(|e| err(format!("damaged header: {e}")))?;
+    if h.format != STATE_FORMAT {
+        return Err(err(format!(
+            "state format {} (this neumann reads format {STATE_FORMAT})",
+            h.format
+        )));
+    }
+    let filter = match h.filter {
+        FilterState::Box => Filter::Box,
+        FilterState::Gaussian { stddev } => Filter::Gaussian { stddev },
+    };
+    let w = h.window;
+    if h.width == 0
+        || h.height == 0
+        || filter.validate().is_err()
+        || h.spectral_bands > 470
+        || !(w.x0 < w.x1 && w.y0 < w.y1 && w.x1 <= h.width && w.y1 <= h.height)
+    {
+        return Err(err(
+            "damaged header: film options or window out of range".into()
+        ));
+    }
+    if h.info.ranges.is_empty()
+        || (h.info.ranges.iter()).any(|r| r.start >= r.end || !w.contains_rect(&r.window))
+    {
+        return Err(err("damaged header: a sample range out of range".into()));
+    }
+    let options = FilmOptions {
+        width: h.width,
+        height: h.height,
+        filter,
+        spectral_bands: h.spectral_bands,
+    };
+    let splat = Splatter::new(filter, h.spectral_bands);
+    let values = w.pixels() * splat.stride as u64;
+    let payload_start = MAGIC.len() as u64 + 8 + len;
+    let file_len = payload_start.checked_add(values.saturating_mul(8));
+    if h.values != values || Some(meta.len()) != file_len {
+        return Err(err(format!(
+            "truncated or damaged: {} bytes, the header describes {}",
+            meta.len(),
+            file_len.map_or("more than can exist".into(), |n| n.to_string())
+        )));
+    }
+    let parsed = ParsedHeader {
+        options,
+        window: w,
+        samples: h.samples,
+        nonfinite: h.nonfinite,
+        checksum: h.checksum,
+        info: h.info,
+    };
+    Ok((parsed, f, payload_start))
 }
 
 #[cfg(test)]
@@ -241,15 +368,28 @@ mod tests {
             version: "v".into(),
             scene_digest: "d".into(),
             scene_file: "s.json".into(),
-            spp: 3,
-            seed: 4,
             sampler: "zsobol".into(),
             layout_spp: 64,
             frame: 0,
+            animation: None,
+            color: OutputColor::Rgb,
+            variance: false,
             seconds: 1.5,
             paths: 100,
             rays: 200,
             shadow_rays: 150,
+            ranges: vec![SampleRange {
+                seed: 4,
+                start: 0,
+                end: 3,
+                window: TileRect {
+                    x0: 0,
+                    y0: 0,
+                    x1: 7,
+                    y1: 5,
+                },
+                id: String::new(),
+            }],
         }
     }
 
@@ -265,7 +405,10 @@ mod tests {
             let p = dir.join(format!("{k}.ckpt"));
             f.write_state(&p, &info()).unwrap();
             let (g, i) = Film::read_state(&p).unwrap();
-            assert_eq!(i, info());
+            let mut expected = info();
+            expected.ranges[0].id = Film::read_state_header(&p).unwrap().checksum;
+            assert_eq!(i, expected);
+            assert_eq!(g.window, f.window);
             assert_eq!(g.options, f.options);
             assert_eq!((g.samples, g.nonfinite), (f.samples, f.nonfinite));
             assert!(

@@ -235,8 +235,11 @@ fn render_random(film: &mut Film, tile: u32, threads: usize, seed: u64, spp: u32
                 for y in r.y0..r.y1 {
                     for x in r.x0..r.x1 {
                         for s in 0..spp {
-                            let mut rng =
-                                Rng::for_pixel_sample(seed, (y * f.width() + x) as u64, s as u64);
+                            let mut rng = Rng::for_pixel_sample(
+                                seed,
+                                (y * f.options().width + x) as u64,
+                                s as u64,
+                            );
                             let off = rng.next_2d();
                             let wl = SampledWavelengths::sample_visible(rng.next_1d());
                             let a = 1.0 + (x as f32 * 0.3).sin();
@@ -283,6 +286,53 @@ fn tile_merging_is_deterministic_across_thread_counts() {
             ra.iter()
                 .zip(&rb)
                 .all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
+        );
+    }
+}
+
+#[test]
+fn crop_windows_assemble_the_full_film_exactly() {
+    // Windows of a frame, rendered with the same samples as the full frame (tiles cut from its
+    // grid, the filter's margin drawn too), hold the full film's sums bit for bit, count each
+    // sample once, and merge into the full film.
+    for filter in [Filter::Box, Filter::Gaussian { stddev: 1.5 }] {
+        let options = FilmOptions {
+            width: 37,
+            height: 23,
+            filter,
+            spectral_bands: 3,
+        };
+        let mut full = Film::new(options);
+        render_random(&mut full, 8, 2, 5, 2);
+        let cuts = [
+            (0, 13, 0, 9),
+            (13, 37, 0, 9),
+            (0, 37, 9, 10),
+            (0, 20, 10, 23),
+        ];
+        let mut assembled = Film::new(options);
+        for (x0, x1, y0, y1) in cuts.into_iter().chain([(20, 37, 10, 23)]) {
+            let w = TileRect { x0, y0, x1, y1 };
+            let mut part = Film::with_window(options, w);
+            assert!(part.source_rect().contains_rect(&w));
+            render_random(&mut part, 8, 3, 5, 2);
+            assert_eq!(part.sample_count(), w.pixels() * 2, "{filter:?} {w:?}");
+            for y in 0..w.height() {
+                for x in 0..w.width() {
+                    let (p, q) = (part.px(x, y), full.px(x + x0, y + y0));
+                    assert!(
+                        p.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{filter:?} window {w:?} pixel ({x}, {y})"
+                    );
+                }
+            }
+            assert!(assembled.can_merge(&part) && !part.can_merge(&assembled));
+            assembled.merge_film(&part);
+        }
+        assert_eq!(assembled.sample_count(), full.sample_count());
+        assert!(
+            (assembled.data.iter().zip(&full.data)).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{filter:?}"
         );
     }
 }

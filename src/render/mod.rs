@@ -365,7 +365,8 @@ pub struct RenderControl<'a> {
     /// Continue from this film (a checkpoint's), which holds samples `[0, spp)` of every pixel;
     /// the render adds samples from `spp` on, up to the settings' spp or budget.
     pub resume: Option<Resume>,
-    /// Called after every complete pass with the film and the samples per pixel it holds.
+    /// Called after every complete pass with the film and the end of the samples it holds
+    /// (`[settings.first_sample, end)` of every pixel).
     pub after_pass: Option<&'a mut (dyn FnMut(&Film, u32, &Stats) + Send)>,
 }
 
@@ -404,26 +405,32 @@ pub fn render_controlled(
         }
         None => &scene.camera,
     };
+    // `done`: the film holds samples [opts.first_sample, done) of every pixel.
     let (mut film, mut done, mut stats, earlier) = match control.resume.take() {
         Some(r) => (r.film, r.spp, r.stats, r.seconds),
-        None => (
-            Film::new(FilmOptions {
+        None => {
+            let options = FilmOptions {
                 width: scene.camera.width,
                 height: scene.camera.height,
                 filter: opts.filter,
                 spectral_bands: opts.spectral_bands,
-            }),
-            0,
-            Stats::default(),
-            0.0,
-        ),
+            };
+            let film = match opts.window {
+                Some(w) => Film::with_window(options, w),
+                None => Film::new(options),
+            };
+            (film, opts.first_sample, Stats::default(), 0.0)
+        }
     };
+    let first = opts.first_sample.min(done);
     let meter = Meter {
         observer: progress,
         rays: AtomicU64::new(0),
         start,
     };
     let n_tiles = film.tile_rects(TILE_SIZE).len() as u64;
+    // The frame's pixels, also for a window: its passes are then the full frame's, and so are
+    // its sums (Film::with_window).
     let pixels = scene.camera.width as u64 * scene.camera.height as u64;
     let mut bad = Vec::new();
     let mut interrupted = false;
@@ -488,7 +495,7 @@ pub fn render_controlled(
     }
     RenderOutput {
         film,
-        spp: done,
+        spp: done - first,
         stats,
         seconds: earlier + start.elapsed().as_secs_f64(),
         nonfinite_samples: first_nonfinite(bad),

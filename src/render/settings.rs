@@ -9,7 +9,7 @@
 //! sensor's and its seed is derived from `seed` ([`super::frame_seed`]).
 
 use super::Animation;
-use crate::film::Filter;
+use crate::film::{Filter, TileRect};
 use crate::integrator::{PathIntegrator, Strategy};
 use crate::scene::SceneError;
 use crate::scene::desc::{FilterDesc, IntegratorDesc, SamplerKind, SceneDesc, StrategyDesc};
@@ -65,6 +65,12 @@ pub struct RenderSettings {
     /// The spp the sampler lays its samples out for, if not `spp` (a resumed render keeps the
     /// layout of the render it continues: zsobol's sample indices depend on it).
     pub layout_spp: Option<u32>,
+    /// The first sample index rendered: a render draws samples `[first_sample, spp)` of every
+    /// pixel (a sample range of a farm render, `--samples K/N`; 0 otherwise).
+    pub first_sample: u32,
+    /// Render only these pixels of the frame (a crop of a farm render, `--crop`): the film
+    /// holds the window, and samples are drawn in it and in the filter's margin around it.
+    pub window: Option<TileRect>,
 }
 
 /// The library's neutral settings for programs and tests that build a render by hand, with the
@@ -83,6 +89,8 @@ impl Default for RenderSettings {
             animation: None,
             frame: 0,
             layout_spp: None,
+            first_sample: 0,
+            window: None,
         }
     }
 }
@@ -181,6 +189,8 @@ impl RenderSettings {
             animation,
             frame: 0,
             layout_spp: None,
+            first_sample: 0,
+            window: None,
         })
     }
 }
