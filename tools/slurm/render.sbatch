@@ -85,6 +85,6 @@ if [[ -n "${NEUMANN_RENDER_ARGS:-}" ]]; then
     args+=("${extra[@]}")
 fi
 
-echo "render.sbatch: job ${SLURM_ARRAY_JOB_ID:-?}_$t on $(hostname): ${frame:+frame $frame, }samples $k/$ranges, ${SLURM_CPUS_PER_TASK:-1} threads" >&2
+echo "render.sbatch: job ${SLURM_ARRAY_JOB_ID:-?}_$t on $(hostname): ${frame:+frame $frame, }samples $k/$ranges, threads ${SLURM_CPUS_PER_TASK:-1}" >&2
 echo "render.sbatch: $bin ${args[*]}" >&2
 exec "$bin" "${args[@]}"
