@@ -83,12 +83,15 @@ run_slurm() {
 }
 run_plain() {
     local t0
+    # A sequence skips a frame whose EXR is complete: each run starts without it.
+    rm -f "$dir"/plain_*.exr
     t0="$(now)"
     "$bin" render "$scene" "${frame_args[@]}" --spp "$spp" --threads "$cpus" --quiet \
         -o "$dir/plain_%04d.exr" >/dev/null 2>&1
     echo "$(now) - $t0" | bc
 }
 
+load_start="$(cut -d' ' -f1-3 /proc/loadavg)"
 configs=("plain" "1x1" "1x$cpus")
 for n in $tasks; do configs+=("${n}x1"); done
 declare -A times
@@ -133,4 +136,5 @@ for c in "${configs[@]}"; do
         "$(echo "$plain / $m" | bc -l)" "$load" "$bvh"
 done
 echo
+echo "$(basename "$scene")${frame:+ frame $frame}, $spp spp, $(nproc) CPUs ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')); load average (1, 5, 15 min) at the start $load_start, at the end $(cut -d' ' -f1-3 /proc/loadavg)."
 echo "All runs (s): $(for c in "${configs[@]}"; do printf '%s: %s; ' "$c" "${times[$c]% }"; done)"
