@@ -33,13 +33,14 @@
 # Memory estimate (MB, rounded up to 64; neumann refuses a film larger than the memory it may
 # use, so an estimate that is too small fails fast rather than being killed later):
 #   render = 1.25 × (64 MiB + P × (2·8·(11+B) + 4·C + 3) + 16 × mesh bytes)
-#   merge  = 1.25 × (64 MiB + P × (3·8·(11+B) + 4·C + 3))
+#   merge  = 1.25 × (64 MiB + P × (2·8·(11+B) + 4·C + 3))
 # P pixels; B spectral bands; C float channels written (3, +3 with --variance, +B with bands).
 # The film holds 11+B f64 per pixel (XYZ and RGB sums, weight, second moments, bands), the EXR C
-# f32 planes, the PNG 3 bytes; a piece is the film state once more as it is written; a merge holds
-# the sum and one piece being read besides the image. 64 MiB covers the process itself (31 MiB
-# measured at 64×64), 16 × mesh bytes the meshes and their BVH (measured 272 B/triangle of RSS,
-# 19 B/triangle of binary PLY: 14×), 1.25 the rest. See docs/farm.md.
+# f32 planes, the PNG 3 bytes. A render holds about two films' worth (measured 1.9–2.1× at
+# 1920×1080), a merge the sum and the one piece it is reading, whatever the number of pieces.
+# 64 MiB covers the process itself (31 MiB measured at 64×64), 16 × mesh bytes the meshes and
+# their BVH (measured 272 B/triangle of RSS, 19 B/triangle of binary PLY: 14×), 1.25 the rest.
+# Measured against it in docs/farm.md.
 set -euo pipefail
 
 here="$(cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")" && pwd)"
@@ -234,7 +235,7 @@ if [[ -n "$width" ]]; then
     pixels=$((width * height))
     planes=$((3 + 3 * variance + bands))
     est_render="$(round_mb $((64 * mib + pixels * (2 * 8 * (11 + bands) + 4 * planes + 3) + 16 * mesh_bytes)))"
-    est_merge="$(round_mb $((64 * mib + pixels * (3 * 8 * (11 + bands) + 4 * planes + 3))))"
+    est_merge="$(round_mb $((64 * mib + pixels * (2 * 8 * (11 + bands) + 4 * planes + 3))))"
     [[ -n "$mem" ]] || mem="$est_render"
     [[ -n "$merge_mem" ]] || merge_mem="$est_merge"
 fi
