@@ -116,12 +116,14 @@ phases() {
     echo "$load $bvh"
 }
 
+minimum() { tr ' ' '\n' <<<"$1" | grep . | sort -g | head -n 1; }
 base="$(median "${times[1x1]}")"
-echo "| configuration | wall s (median of $repeats) | speed-up over 1 task × 1 CPU | over one process, $cpus threads | load s/task | BVH s/task |"
+echo "| configuration | wall s, median of $repeats (min) | speed-up over 1 task × 1 CPU | over one process, $cpus threads | load s/task | BVH s/task |"
 echo "|---|---|---|---|---|---|"
 plain="$(median "${times[plain]}")"
 for c in "${configs[@]}"; do
     m="$(median "${times[$c]}")"
+    lo="$(minimum "${times[$c]}")"
     if [[ "$c" == plain ]]; then
         label="one process, $cpus threads, no Slurm"
         ph="— —"
@@ -132,7 +134,7 @@ for c in "${configs[@]}"; do
         ph="$(phases "$c")"
     fi
     read -r load bvh <<<"$ph"
-    printf '| %s | %.2f | %.2f | %.2f | %s | %s |\n' "$label" "$m" "$(echo "$base / $m" | bc -l)" \
+    printf '| %s | %.2f (%.2f) | %.2f | %.2f | %s | %s |\n' "$label" "$m" "$lo" "$(echo "$base / $m" | bc -l)" \
         "$(echo "$plain / $m" | bc -l)" "$load" "$bvh"
 done
 echo
