@@ -6,7 +6,8 @@
 #   - 1 task × 1 CPU, 1 task × all CPUs (EXR written by the task, no merge);
 #   - N tasks × 1 CPU + the merge, for each N of --tasks;
 #
-# and, from the task logs, each task's scene load, BVH build and render time and the merge's.
+# and, from the task logs (render --stats), each task's scene load time (which includes the BVH
+# build) and BVH build time.
 # Prints a Markdown table on stdout. Repeats are interleaved (every configuration once, then
 # again), and each cell is the median.
 #
@@ -118,7 +119,7 @@ phases() {
 
 minimum() { tr ' ' '\n' <<<"$1" | grep . | sort -g | head -n 1; }
 base="$(median "${times[1x1]}")"
-echo "| configuration | wall s, median of $repeats (min) | speed-up over 1 task × 1 CPU | over one process, $cpus threads | load s/task | BVH s/task |"
+echo "| configuration | wall s, median of $repeats (min) | speed-up over 1 task × 1 CPU | over one process, $cpus threads | scene load s/task (BVH included) | of it BVH s |"
 echo "|---|---|---|---|---|---|"
 plain="$(median "${times[plain]}")"
 for c in "${configs[@]}"; do
