@@ -31,12 +31,6 @@ use std::sync::OnceLock;
 const MIS_FACTOR: f64 = 1.1;
 /// On every stress scene the worse single strategy has at least this times MIS's relMSE.
 const STRESSED: f64 = 1.5;
-/// The stress scenes Mitsuba cannot render, with why.
-const WITHOUT_REFERENCE: &[(&str, &str)] = &[(
-    "stress/corridor_x1e-4",
-    "Mitsuba's fixed ray offset, 8.9e-5·(1 + |p|), is about the corridor's half width (1e-4): \
-     its render is 14–18 % darker than its own unit-scale one",
-)];
 
 fn stress_scenes() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join("scenes/stress"))
@@ -239,7 +233,12 @@ fn every_stress_scene_mitsuba_can_render_agrees_with_mitsuba() {
         .iter()
         .filter(|n| n.starts_with("stress/"))
         .collect();
-    let expected: Vec<&str> = WITHOUT_REFERENCE.iter().map(|(n, _)| *n).collect();
+    // ... which validation/no_reference.json lists, with why.
+    let excused = cases::no_reference(&repo()).unwrap();
+    let expected: Vec<&String> = excused
+        .keys()
+        .filter(|n| n.starts_with("stress/"))
+        .collect();
     assert_eq!(
         missing, expected,
         "stress scenes without a Mitsuba reference (validation/references/stress/)"

@@ -37,7 +37,13 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
     if a.replicates < 2 {
         return Err("--replicates must be >= 2".into());
     }
-    let (cases, without) = cases::list(&a.repo)?;
+    let (cases, all_without) = cases::list(&a.repo)?;
+    let excused = cases::no_reference(&a.repo)?;
+    // Scenes without a reference and without a recorded reason: a full run fails for them.
+    let without: Vec<String> = (all_without.iter())
+        .filter(|n| !excused.contains_key(*n))
+        .cloned()
+        .collect();
     // Every scene asked for must exist and have a reference: a misspelt name is an error, not
     // an empty run that passes.
     for name in &a.scene {
@@ -45,7 +51,7 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
             continue;
         }
         let scenes = a.repo.join("scenes");
-        return Err(if without.contains(name) {
+        return Err(if all_without.contains(name) {
             format!(
                 "--scene {name}: {} has no Mitsuba reference in {} (make one with \
                  tools/mitsuba_reference.py)",
@@ -54,7 +60,7 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
             )
         } else {
             let all: Vec<&str> = (cases.iter().map(|c| c.name.as_str()))
-                .chain(without.iter().map(String::as_str))
+                .chain(all_without.iter().map(String::as_str))
                 .collect();
             format!(
                 "--scene {name}: no scene {name}.json in {} (scenes: {})",
@@ -84,7 +90,7 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
     println!("{}", cases::summary_table(&outcomes));
     let full = a.scene.is_empty();
     if full {
-        write_report(&a.repo, &outcomes, &without)?;
+        write_report(&a.repo, &outcomes, &without, &excused)?;
     } else {
         eprintln!(
             "neumann: a partial run (--scene): {} is left as it was",
@@ -105,7 +111,12 @@ pub fn run(a: &ValidateArgs) -> Result<bool, String> {
 }
 
 /// Write `validation/report.md` and `validation/report/<scene>.png`.
-fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Result<(), String> {
+fn write_report(
+    repo: &Path,
+    outcomes: &[Outcome],
+    without: &[String],
+    excused: &std::collections::BTreeMap<String, String>,
+) -> Result<(), String> {
     let dir = repo.join("validation/report");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut md = String::new();
@@ -205,6 +216,16 @@ fn write_report(repo: &Path, outcomes: &[Outcome], without: &[String]) -> Result
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+    if !excused.is_empty() {
+        let _ = writeln!(
+            md,
+            "## Scenes Mitsuba cannot render (`validation/no_reference.json`)\n"
+        );
+        for (name, why) in excused {
+            let _ = writeln!(md, "- `{name}`: {why}");
+        }
+        let _ = writeln!(md);
     }
     let path = repo.join("validation/report.md");
     neumann::film::write_file_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())

@@ -135,6 +135,35 @@ pub fn list(repo: &Path) -> Result<(Vec<Case>, Vec<String>), String> {
     Ok((with, without))
 }
 
+/// The scenes Mitsuba cannot render, with why and how each is checked instead, from
+/// `validation/no_reference.json` (`{"scene": "reason"}`): a full `neumann validate` does not
+/// fail for their missing reference, and reports the reasons. An entry for a scene that does
+/// not exist, or that has a reference, is an error (a stale excuse hides nothing).
+pub fn no_reference(repo: &Path) -> Result<BTreeMap<String, String>, String> {
+    let file = repo.join("validation/no_reference.json");
+    let excused: BTreeMap<String, String> = match std::fs::read_to_string(&file) {
+        Ok(s) => serde_json::from_str(&s).map_err(|e| format!("{}: {e}", file.display()))?,
+        Err(_) => BTreeMap::new(),
+    };
+    let (with, without) = list(repo)?;
+    for name in excused.keys() {
+        if with.iter().any(|c| &c.name == name) {
+            return Err(format!(
+                "{}: `{name}` has a reference now: remove it from the file",
+                file.display()
+            ));
+        }
+        if !without.contains(name) {
+            return Err(format!(
+                "{}: `{name}` is not a scene in {}",
+                file.display(),
+                repo.join("scenes").display()
+            ));
+        }
+    }
+    Ok(excused)
+}
+
 /// The scene names of `dir`, sorted: `x` for `dir/x.json` and `sub/x` for `dir/sub/x.json` (one
 /// level of subdirectories).
 fn scene_names(dir: &Path) -> Result<Vec<String>, String> {
@@ -381,6 +410,33 @@ mod tests {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
         p
+    }
+
+    #[test]
+    fn a_missing_reference_is_excused_only_with_a_reason_that_holds() {
+        let repo = std::env::temp_dir().join(format!("neumann-excused-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&repo);
+        let put = |p: &str, text: &str| {
+            let p = repo.join(p);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, text).unwrap();
+        };
+        put("scenes/a.json", "{}");
+        put("scenes/stress/b.json", "{}");
+        put("validation/references/a.exr", "");
+        put("validation/references/a.var.exr", "");
+        let (with, without) = list(&repo).unwrap();
+        assert_eq!((with.len(), without), (1, vec!["stress/b".to_string()]));
+        assert!(no_reference(&repo).unwrap().is_empty());
+        put("validation/no_reference.json", r#"{"stress/b": "why"}"#);
+        assert_eq!(no_reference(&repo).unwrap()["stress/b"], "why");
+        put("validation/no_reference.json", r#"{"a": "why"}"#);
+        let e = no_reference(&repo).unwrap_err();
+        assert!(e.contains("has a reference now"), "{e}");
+        put("validation/no_reference.json", r#"{"c": "why"}"#);
+        let e = no_reference(&repo).unwrap_err();
+        assert!(e.contains("is not a scene"), "{e}");
+        std::fs::remove_dir_all(&repo).unwrap();
     }
 
     #[test]
