@@ -32,6 +32,16 @@ fn setup(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// `neumann` with the words of `cmd` (no quoting: the tests' names have no spaces).
+fn runw(dir: &Path, cmd: &str) -> Run {
+    neumann_at(dir, &cmd.split_whitespace().collect::<Vec<_>>())
+}
+
+/// [`ok`] with the words of `cmd`.
+fn okw(dir: &Path, cmd: &str) -> Run {
+    ok(dir, &cmd.split_whitespace().collect::<Vec<_>>())
+}
+
 fn ok(dir: &Path, args: &[&str]) -> Run {
     let r = neumann_at(dir, args);
     assert_eq!(r.code, Some(0), "neumann {args:?}: {}", r.stderr);
@@ -113,73 +123,29 @@ fn sample_ranges_merge_into_the_single_render() {
             let (samples, out, t) = (format!("{k}/4"), format!("p{k}.piece"), format!("{k}"));
             run(&["--samples", &samples, "-o", &out, "--threads", &t]);
         }
-        ok(
+        okw(
             &dir,
-            &[
-                "merge",
-                "p3.piece",
-                "p1.piece",
-                "p4.piece",
-                "p2.piece",
-                "-o",
-                "merged.exr",
-                "-q",
-            ],
+            "merge p3.piece p1.piece p4.piece p2.piece -o merged.exr -q",
         );
         let d = max_rel_diff(&dir.join("merged.exr"), &dir.join("full.exr"));
         assert!(d <= 1e-5, "{sampler}: merged vs single render: {d:e}");
         assert_eq!(spp_of(&dir.join("merged.exr")), 16.0);
         // The command line's check agrees; and it fails where a range is missing (the test can
         // fail: three ranges are an unbiased 12-spp image, not this one).
-        let r = neumann_at(
+        let r = runw(
             &dir,
-            &[
-                "compare",
-                "merged.exr",
-                "full.exr",
-                "--max-pixel-rel-diff",
-                "1e-5",
-            ],
+            "compare merged.exr full.exr --max-pixel-rel-diff 1e-5",
         );
         assert_eq!(r.code, Some(0), "{}", r.stderr);
-        ok(
-            &dir,
-            &[
-                "merge",
-                "p1.piece",
-                "p2.piece",
-                "p3.piece",
-                "-o",
-                "three.exr",
-                "-q",
-            ],
-        );
+        okw(&dir, "merge p1.piece p2.piece p3.piece -o three.exr -q");
         assert_eq!(spp_of(&dir.join("three.exr")), 12.0);
         assert!(max_rel_diff(&dir.join("three.exr"), &dir.join("full.exr")) > 1e-2);
-        let r = neumann_at(
-            &dir,
-            &[
-                "compare",
-                "three.exr",
-                "full.exr",
-                "--max-pixel-rel-diff",
-                "1e-5",
-            ],
-        );
+        let r = runw(&dir, "compare three.exr full.exr --max-pixel-rel-diff 1e-5");
         assert_eq!(r.code, Some(1), "{}", r.stderr);
         // Whatever the order of the pieces on the command line, the same bits.
-        ok(
+        okw(
             &dir,
-            &[
-                "merge",
-                "p1.piece",
-                "p2.piece",
-                "p3.piece",
-                "p4.piece",
-                "-o",
-                "again.exr",
-                "-q",
-            ],
+            "merge p1.piece p2.piece p3.piece p4.piece -o again.exr -q",
         );
         assert!(
             same_image(&dir.join("again.exr"), &dir.join("merged.exr")),
@@ -200,18 +166,7 @@ fn crop_windows_assemble_the_full_render_bit_for_bit() {
     r(&["--crop", "0,21,0,48", "-o", "a.piece"]);
     r(&["--crop", "21,64,0,17", "-o", "b.piece", "--threads", "1"]);
     r(&["--crop", "21,64,17,48", "-o", "c.piece"]);
-    ok(
-        &dir,
-        &[
-            "merge",
-            "a.piece",
-            "b.piece",
-            "c.piece",
-            "-o",
-            "tiles.exr",
-            "-q",
-        ],
-    );
+    okw(&dir, "merge a.piece b.piece c.piece -o tiles.exr -q");
     assert_eq!(
         max_rel_diff(&dir.join("tiles.exr"), &dir.join("full.exr")),
         0.0,
@@ -234,22 +189,13 @@ fn crop_windows_assemble_the_full_render_bit_for_bit() {
         "-o",
         "c2.piece",
     ]);
-    ok(
+    okw(
         &dir,
-        &[
-            "merge",
-            "a.piece",
-            "b.piece",
-            "c1.piece",
-            "c2.piece",
-            "-o",
-            "mixed.exr",
-            "-q",
-        ],
+        "merge a.piece b.piece c1.piece c2.piece -o mixed.exr -q",
     );
     assert!(max_rel_diff(&dir.join("mixed.exr"), &dir.join("full.exr")) <= 1e-5);
     // A window missing: merged with a warning, its pixels black.
-    let m = ok(&dir, &["merge", "a.piece", "b.piece", "-o", "part.exr"]);
+    let m = okw(&dir, "merge a.piece b.piece -o part.exr");
     assert!(m.stderr.contains("in no piece's window"), "{}", m.stderr);
 }
 
@@ -260,57 +206,20 @@ fn merge_is_idempotent_and_refines_progressively() {
         let (s, o) = (format!("{k}/4"), format!("p{k}.piece"));
         ok(&dir, &["render", "s.json", "--samples", &s, "-o", &o, "-q"]);
     }
-    ok(
+    okw(
         &dir,
-        &[
-            "merge", "p1.piece", "p2.piece", "p3.piece", "p4.piece", "-o", "all.exr", "-q",
-        ],
+        "merge p1.piece p2.piece p3.piece p4.piece -o all.exr -q",
     );
     // Day 1: two ranges; day 2: the merged state with the other two.
-    ok(
+    okw(&dir, "merge p1.piece p2.piece --state m12.piece -q");
+    okw(
         &dir,
-        &[
-            "merge",
-            "p1.piece",
-            "p2.piece",
-            "--state",
-            "m12.piece",
-            "-q",
-        ],
-    );
-    ok(
-        &dir,
-        &[
-            "merge",
-            "m12.piece",
-            "p3.piece",
-            "p4.piece",
-            "-o",
-            "refined.exr",
-            "--state",
-            "m.piece",
-            "-q",
-        ],
+        "merge m12.piece p3.piece p4.piece -o refined.exr --state m.piece -q",
     );
     assert!(max_rel_diff(&dir.join("refined.exr"), &dir.join("all.exr")) <= 1e-5);
     // Merging what a state already holds changes nothing, bit for bit.
-    ok(
-        &dir,
-        &[
-            "merge", "m.piece", "-o", "m.exr", "--state", "m1.piece", "-q",
-        ],
-    );
-    let r = ok(
-        &dir,
-        &[
-            "merge",
-            "m.piece",
-            "p2.piece",
-            "m12.piece",
-            "-o",
-            "m_again.exr",
-        ],
-    );
+    okw(&dir, "merge m.piece -o m.exr --state m1.piece -q");
+    let r = okw(&dir, "merge m.piece p2.piece m12.piece -o m_again.exr");
     assert!(r.stderr.contains("already merged"), "{}", r.stderr);
     let bytes = |n: &str| std::fs::read(dir.join(n)).unwrap();
     assert!(same_image(&dir.join("m.exr"), &dir.join("m_again.exr")));
@@ -320,62 +229,29 @@ fn merge_is_idempotent_and_refines_progressively() {
     );
     // A requeued task writes the same piece (renders are deterministic at any thread count; only
     // its render time differs), which is merged once.
-    ok(
+    okw(
         &dir,
-        &[
-            "render",
-            "s.json",
-            "--samples",
-            "1/4",
-            "-o",
-            "p1_rerun.piece",
-            "--threads",
-            "1",
-            "-q",
-        ],
+        "render s.json --samples 1/4 -o p1_rerun.piece --threads 1 -q",
     );
     let header = |n: &str| neumann::film::Film::read_state_header(&dir.join(n)).unwrap();
     let (h1, h2) = (header("p1.piece"), header("p1_rerun.piece"));
     assert_eq!(h1.checksum, h2.checksum, "the same sums, bit for bit");
     assert_eq!(h1.info.ranges, h2.info.ranges);
-    ok(
+    okw(
         &dir,
-        &[
-            "merge",
-            "p1.piece",
-            "p1_rerun.piece",
-            "p2.piece",
-            "p3.piece",
-            "p4.piece",
-            "-o",
-            "rq.exr",
-            "-q",
-        ],
+        "merge p1.piece p1_rerun.piece p2.piece p3.piece p4.piece -o rq.exr -q",
     );
     assert!(same_image(&dir.join("rq.exr"), &dir.join("all.exr")));
     // Two states sharing a piece: neither holds the other, so the shared samples would count
     // twice; refused.
-    ok(
-        &dir,
-        &[
-            "merge",
-            "p2.piece",
-            "p3.piece",
-            "--state",
-            "m23.piece",
-            "-q",
-        ],
-    );
+    okw(&dir, "merge p2.piece p3.piece --state m23.piece -q");
     refused(
         &dir,
         &["merge", "m12.piece", "m23.piece", "-o", "x.exr"],
         "overlap: both hold samples 4..8",
         "x.exr",
     );
-    let r = neumann_at(
-        &dir,
-        &["merge", "m12.piece", "p1_rerun.piece", "-o", "y.exr"],
-    );
+    let r = runw(&dir, "merge m12.piece p1_rerun.piece -o y.exr");
     assert_eq!(r.code, Some(0), "{}", r.stderr);
 }
 
@@ -392,6 +268,16 @@ fn rewrite_header(path: &Path, from: &str, to: &str) {
     out.extend(json.as_bytes());
     out.extend(&bytes[magic + 8 + len..]);
     std::fs::write(path, out).unwrap();
+}
+
+/// `merge a.piece OTHER -o o.exr` is refused with `needle`.
+fn with_a(dir: &Path, other: &str, needle: &str) {
+    refused(
+        dir,
+        &["merge", "a.piece", other, "-o", "o.exr"],
+        needle,
+        "o.exr",
+    );
 }
 
 #[test]
@@ -412,12 +298,7 @@ fn merge_refuses_pieces_of_other_renders() {
     )
     .unwrap();
     r(&["t.json", "--samples", "2/2", "-o", "other.piece"]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "other.piece", "-o", "o.exr"],
-        "different scenes",
-        "o.exr",
-    );
+    with_a(&dir, "other.piece", "different scenes");
     // Another resolution.
     std::fs::write(
         dir.join("u.json"),
@@ -425,30 +306,15 @@ fn merge_refuses_pieces_of_other_renders() {
     )
     .unwrap();
     r(&["u.json", "--samples", "2/2", "-o", "res.piece"]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "res.piece", "-o", "o.exr"],
-        "64×48 and 60×48",
-        "o.exr",
-    );
+    with_a(&dir, "res.piece", "64×48 and 60×48");
     // Overlapping sample ranges: 1/2 is samples 0..8, 2/4 is 4..8.
     r(&["s.json", "--samples", "2/4", "-o", "q.piece"]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "q.piece", "-o", "o.exr"],
-        "overlap: both hold samples 4..8",
-        "o.exr",
-    );
+    with_a(&dir, "q.piece", "overlap: both hold samples 4..8");
     // Another version.
     std::fs::copy(dir.join("b.piece"), dir.join("v.piece")).unwrap();
     let v = format!("\"version\":\"{}\"", env!("CARGO_PKG_VERSION"));
     rewrite_header(&dir.join("v.piece"), &v, "\"version\":\"0.0.1\"");
-    refused(
-        &dir,
-        &["merge", "a.piece", "v.piece", "-o", "o.exr"],
-        "written by neumann",
-        "o.exr",
-    );
+    with_a(&dir, "v.piece", "written by neumann");
     // Another sampler, another channel set.
     r(&[
         "s.json",
@@ -459,12 +325,7 @@ fn merge_refuses_pieces_of_other_renders() {
         "-o",
         "z.piece",
     ]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "z.piece", "-o", "o.exr"],
-        "samplers",
-        "o.exr",
-    );
+    with_a(&dir, "z.piece", "samplers");
     r(&[
         "s.json",
         "--samples",
@@ -474,28 +335,13 @@ fn merge_refuses_pieces_of_other_renders() {
         "-o",
         "xyz.piece",
     ]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "xyz.piece", "-o", "o.exr"],
-        "channels",
-        "o.exr",
-    );
+    with_a(&dir, "xyz.piece", "channels");
     // Not a piece, a damaged one, the output over an input.
     r(&["s.json", "--spp", "2", "-o", "img.exr"]);
-    refused(
-        &dir,
-        &["merge", "a.piece", "img.exr", "-o", "o.exr"],
-        "not a neumann film state",
-        "o.exr",
-    );
+    with_a(&dir, "img.exr", "not a neumann film state");
     let bytes = std::fs::read(dir.join("b.piece")).unwrap();
     std::fs::write(dir.join("cut.piece"), &bytes[..bytes.len() - 100]).unwrap();
-    refused(
-        &dir,
-        &["merge", "a.piece", "cut.piece", "-o", "o.exr"],
-        "cut.piece",
-        "o.exr",
-    );
+    with_a(&dir, "cut.piece", "cut.piece");
     refused(
         &dir,
         &["merge", "a.piece", "b.piece", "-o", "a.piece"],
@@ -516,7 +362,7 @@ fn merge_refuses_pieces_of_other_renders() {
     );
     // Nothing above touched the pieces.
     assert!(std::fs::read(dir.join("b.piece")).unwrap() == bytes);
-    ok(&dir, &["merge", "a.piece", "b.piece", "-o", "o.exr", "-q"]);
+    okw(&dir, "merge a.piece b.piece -o o.exr -q");
 }
 
 /// An animated scene of 4 frames.
@@ -580,21 +426,9 @@ fn frames_are_pieces_too_and_frames_do_not_mix() {
         "f_%04d.s1.piece",
     ]);
     assert!(again.stderr.is_empty(), "{}", again.stderr);
-    let wrong = neumann_at(
+    let wrong = runw(
         &dir,
-        &[
-            "render",
-            "a.json",
-            "--spp",
-            "4",
-            "--frames",
-            "1..3",
-            "--samples",
-            "2/2",
-            "-o",
-            "f_%04d.s1.piece",
-            "-q",
-        ],
+        "render a.json --spp 4 --frames 1..3 --samples 2/2 -o f_%04d.s1.piece -q",
     );
     assert_eq!(wrong.code, Some(2), "{}", wrong.stderr);
     assert!(
@@ -637,19 +471,9 @@ fn bad_piece_flags_are_refused_before_rendering() {
         assert!(!dir.join("out.exr").exists());
     }
     // The default name says what the piece is.
-    ok(
+    okw(
         &dir,
-        &[
-            "render",
-            "s.json",
-            "--samples",
-            "1/2",
-            "--crop",
-            "0,8,0,8",
-            "--spp",
-            "2",
-            "-q",
-        ],
+        "render s.json --samples 1/2 --crop 0,8,0,8 --spp 2 -q",
     );
     assert!(dir.join("s_s1of2_crop0-8x0-8.piece").is_file());
 }
@@ -658,19 +482,7 @@ fn bad_piece_flags_are_refused_before_rendering() {
 fn farm_logs_get_plain_progress_lines_and_killed_tasks_leave_nothing() {
     let dir = setup("log");
     // stderr is a pipe here, as in a batch job's log.
-    let r = ok(
-        &dir,
-        &[
-            "render",
-            "s.json",
-            "--samples",
-            "1/2",
-            "--spp",
-            "64",
-            "-o",
-            "p.piece",
-        ],
-    );
+    let r = okw(&dir, "render s.json --samples 1/2 --spp 64 -o p.piece");
     let lines: Vec<&str> = r.stderr.lines().filter(|l| l.contains(" %, ")).collect();
     assert!(lines.len() >= 2, "{}", r.stderr);
     assert!(

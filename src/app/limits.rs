@@ -35,15 +35,11 @@ pub fn check_memory(what: &str, bytes: u64) -> Result<(), String> {
     {
         return Err(format!(
             "{what} needs about {} of memory, more than the {} available",
-            gib(bytes),
-            gib(avail)
+            neumann::shape::input::bytes(bytes),
+            neumann::shape::input::bytes(avail)
         ));
     }
     Ok(())
-}
-
-fn gib(bytes: u64) -> String {
-    format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
 }
 
 /// Most worker threads `--threads` accepts: far beyond any machine's cores, low enough that

@@ -63,33 +63,6 @@ fn follow_links(path: &Path) -> Result<PathBuf, String> {
     Err("too many levels of symbolic links".into())
 }
 
-/// What a file type is, for a refusal.
-pub(crate) fn describe_type(t: std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO";
-        }
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    if t.is_dir() {
-        "a directory"
-    } else if t.is_file() {
-        "a regular file"
-    } else {
-        "not a regular file"
-    }
-}
-
 /// The file an output path names (links followed), if it may be replaced: absent or a regular
 /// file, in an existing directory.
 fn output_target(path: &Path) -> Result<PathBuf, String> {
@@ -104,7 +77,7 @@ fn output_target(path: &Path) -> Result<PathBuf, String> {
         Ok(m) => {
             return Err(format!(
                 "is {}{via}, not a regular file",
-                describe_type(m.file_type())
+                crate::shape::input::file_kind(&m.file_type())
             ));
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}

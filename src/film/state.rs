@@ -258,7 +258,7 @@ fn read_header(path: &Path) -> Result<(ParsedHeader, std::fs::File, u64), FilmEr
     if !meta.is_file() {
         return Err(err(format!(
             "is {}, not a film state (checkpoint or piece) file",
-            super::atomic::describe_type(meta.file_type())
+            crate::shape::input::file_kind(&meta.file_type())
         )));
     }
     let mut f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;

@@ -119,8 +119,9 @@ pub fn bytes(n: u64) -> String {
     format!("{v:.1} {}", UNITS[u])
 }
 
-/// What a non-regular file is, for the message.
-fn kind(ft: &std::fs::FileType) -> &'static str {
+/// What a file type is, for a refusal ("is a directory, not a regular file"): the one
+/// wording of inputs (scene, meshes) and outputs (`film`'s atomic writes, film states).
+pub fn file_kind(ft: &std::fs::FileType) -> &'static str {
     #[cfg(unix)]
     {
         use std::os::unix::fs::FileTypeExt;
@@ -139,8 +140,10 @@ fn kind(ft: &std::fs::FileType) -> &'static str {
     }
     if ft.is_dir() {
         "a directory"
+    } else if ft.is_file() {
+        "a regular file"
     } else {
-        "not a file"
+        "not a regular file"
     }
 }
 
@@ -154,7 +157,7 @@ pub fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>, InputError> {
     // `metadata` follows symbolic links; it does not open the file (a FIFO would block).
     let meta = std::fs::metadata(path).map_err(io)?;
     if !meta.is_file() {
-        return Err(InputError::NotRegular(kind(&meta.file_type())));
+        return Err(InputError::NotRegular(file_kind(&meta.file_type())));
     }
     if meta.len() > max {
         return Err(InputError::TooLarge {
@@ -166,7 +169,7 @@ pub fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>, InputError> {
     // The file may have been replaced between the two looks.
     let meta = file.metadata().map_err(io)?;
     if !meta.is_file() {
-        return Err(InputError::NotRegular(kind(&meta.file_type())));
+        return Err(InputError::NotRegular(file_kind(&meta.file_type())));
     }
     let mut data = Vec::with_capacity(meta.len().min(max) as usize);
     file.take(max + 1).read_to_end(&mut data).map_err(io)?;
