@@ -416,7 +416,13 @@ fn frames_are_pieces_too_and_frames_do_not_mix() {
         "frames 1 and 2",
         "x.exr",
     );
-    // A rerun skips the complete pieces; another range under a piece's name is an error.
+    // A rerun skips the complete pieces (and writes the previews it is newly asked for, of
+    // the pieces' windows); another range under a piece's name is an error.
+    okw(
+        &dir,
+        "render a.json --spp 4 --frames 1..3 --samples 1/2 -o f_%04d.s1.piece --preview f_%04d.png",
+    );
+    assert!(dir.join("f_0001.png").is_file() && dir.join("f_0002.png").is_file());
     let again = r(&[
         "--frames",
         "1..3",

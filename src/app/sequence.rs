@@ -90,9 +90,13 @@ pub fn run(
         // A rerun may ask for previews an earlier run did not write (or one was deleted):
         // they are made from the EXR, tone-mapped as the render would have.
         if let Some(p) = f.preview.as_ref().filter(|p| !p.exists()) {
-            Image::read_exr(&f.exr)
-                .and_then(|img| img.write_png(p, job.args.exposure))
-                .map_err(Failure::user)?;
+            match job.piece {
+                // A piece's preview is its window's, developed from its film state.
+                Some(_) => neumann::film::Film::read_state(&f.exr)
+                    .and_then(|(film, _)| film.write_png(p, job.args.exposure)),
+                None => Image::read_exr(&f.exr).and_then(|img| img.write_png(p, job.args.exposure)),
+            }
+            .map_err(Failure::user)?;
             say(format!(
                 "neumann: frame {}: wrote its missing preview {}",
                 f.number,
