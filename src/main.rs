@@ -178,7 +178,10 @@ impl From<&str> for Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_error(e),
+    };
     let result =
         match cli.command {
             None => render_default(),
@@ -211,6 +214,50 @@ fn main() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+/// A command-line error as one line on stderr, exit 2 (clap's own message spans several
+/// lines: the error, a tip, the usage); `--help` and `--version` print as clap prints them.
+fn clap_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
+        || e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    {
+        let _ = e.print();
+        return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+    }
+    let text = e.render().to_string();
+    // The message is the paragraph before the first blank line; the usage line says which
+    // command's --help to try.
+    let message: Vec<&str> = (text.lines())
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    let usage = (text.lines())
+        .find_map(|l| l.trim().strip_prefix("Usage: "))
+        .and_then(|u| {
+            let words: Vec<&str> = u
+                .split_whitespace()
+                .take_while(|w| !w.starts_with(['[', '<']))
+                .collect();
+            (!words.is_empty()).then(|| words.join(" "))
+        })
+        .unwrap_or_else(|| {
+            // Without a usage line (a bad value), the subcommand given, if it is one.
+            use clap::CommandFactory;
+            let given = std::env::args().nth(1).unwrap_or_default();
+            match Cli::command()
+                .get_subcommands()
+                .any(|c| c.get_name() == given)
+            {
+                true => format!("neumann {given}"),
+                false => "neumann".into(),
+            }
+        });
+    eprintln!("neumann: {message} (see `{usage} --help`)");
+    ExitCode::from(2)
 }
 
 fn render_default() -> Result<(), Failure> {

@@ -315,3 +315,52 @@ fn sampler_flag_overrides_the_scene_and_variance_warns_for_zsobol() {
     let d = Image::read_exr(dir.join("d.exr")).unwrap();
     assert_eq!(z.channel("R"), d.channel("R"));
 }
+
+#[test]
+fn command_line_errors_are_one_line_naming_the_help_to_read() {
+    let dir = scratch("clap");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["render", "--bogus", "s.json"],
+            "unexpected argument '--bogus'",
+        ),
+        (
+            &["render", "s.json", "--spp", "abc"],
+            "invalid value 'abc' for '--spp",
+        ),
+        (
+            &["render", "s.json", "--channels", "foo"],
+            "possible values: rgb, xyz",
+        ),
+        (
+            &["render", "--threads"],
+            "a value is required for '--threads",
+        ),
+        (&["merge"], "required arguments were not provided: <PIECES>"),
+        (&["frob"], "unrecognized subcommand 'frob'"),
+        (
+            &["compare", "a.exr"],
+            "required arguments were not provided",
+        ),
+    ];
+    for (args, needle) in cases {
+        let r = neumann_at(&dir, args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{args:?}: {}", r.stderr);
+        assert!(
+            r.stderr.starts_with("neumann: ") && r.stderr.contains(needle),
+            "{args:?}: {}",
+            r.stderr
+        );
+        let sub = match args[0] {
+            "frob" => "`neumann --help`".to_string(),
+            s => format!("`neumann {s} --help`"),
+        };
+        assert!(r.stderr.contains(&sub), "{args:?}: {}", r.stderr);
+    }
+    // Help and version still print as usual, with exit 0.
+    for args in [&["--help"][..], &["--version"], &["merge", "--help"]] {
+        let r = neumann_at(&dir, args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+    }
+}
