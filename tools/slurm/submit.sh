@@ -246,13 +246,13 @@ if [[ -n "$frames" ]]; then
 fi
 ntasks=$((nframes * ranges))
 mkdir -p "$out/logs"
-# Outputs of an earlier submission under the same names: a rerun of the same render skips the
-# complete ones (frames; pieces of a sequence); one of other settings fails its task rather than
-# being overwritten. Said here, before a thousand tasks say it.
+# Outputs of an earlier submission under the same names: tasks of a sequence (--frames) skip the
+# complete ones and fail on ones of other settings rather than overwrite them; a static scene's
+# are rendered again. Said here, before a thousand tasks say it.
 earlier="$({ find "$out" "$out/pieces" -maxdepth 1 \( -name "${name}_*.exr" -o -name "${name}.exr" \
     -o -name "${name}_*.piece" \) 2>/dev/null || true; } | wc -l)"
 if ((earlier > 0)); then
-    echo "submit.sh: note: $out already holds $earlier EXR(s) or piece(s) named ${name}_*: complete ones of this render are skipped; of other settings (spp, seed, ranges) they fail their task: use another --out or remove them" >&2
+    echo "submit.sh: note: $out already holds $earlier output(s) named $name…: tasks of a sequence skip the complete ones and fail on ones of other settings (spp, seed); a static scene's are rendered again" >&2
 fi
 
 # The jobs read their parameters from the environment (sbatch exports it: --export=ALL), which
