@@ -110,7 +110,7 @@ struct RenderArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
-    /// Print ray and path counters, and the scene load and BVH build times.
+    /// Print ray and path counters, and the scene load time and the BVH build time within it.
     #[arg(long)]
     stats: bool,
 }
@@ -448,7 +448,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
     if a.stats {
         let bvh = sc.aggregate.bvh().stats();
         eprintln!(
-            "neumann: stats: scene load {:.3} s, BVH build {:.3} s ({} primitives, {} nodes, {} leaves)",
+            "neumann: stats: scene load {:.3} s, BVH build {:.3} s of it ({} primitives, {} nodes, {} leaves)",
             t_load.elapsed().as_secs_f64(),
             sc.aggregate.build_seconds(),
             bvh.primitives,

@@ -52,7 +52,7 @@ sys.path.insert(0, str(REPO / "tools"))
 from bench import git_commit, machine  # noqa: E402
 
 STATS = re.compile(r"paths (\d+) rays (\d+) shadow rays (\d+), render ([0-9.]+) s")
-LOAD = re.compile(r"scene load ([0-9.]+) s, BVH build ([0-9.]+) s \((\d+) primitives")
+LOAD = re.compile(r"scene load ([0-9.]+) s, BVH build ([0-9.]+) s of it \((\d+) primitives")
 FIT_FROM = 1_000_000
 FIELDS = ["study", "width", "height", "spp", "triangles", "repeat", "wall_s", "render_s",
           "load_s", "bvh_build_s", "primitives", "peak_rss_mib", "m_rays_per_s", "m_paths_per_s"]

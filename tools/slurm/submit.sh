@@ -35,7 +35,7 @@
 #   render = 1.25 × (64 MiB + P × (2·8·(11+B) + 4·C + 3) + 16 × mesh bytes)
 #   merge  = 1.25 × (64 MiB + P × (2·8·(11+B) + 4·C + 3))
 # P pixels; B spectral bands; C float channels written (3, +3 with --variance, +B with bands).
-# The film holds 11+B f64 per pixel (XYZ and RGB sums, weight, second moments, bands), the EXR C
+# The film holds 11+B f64 per pixel (weight and its square, RGB sums, 6 second moments, bands), the EXR C
 # f32 planes, the PNG 3 bytes. A render holds about two films' worth (measured 1.9–2.1× at
 # 1920×1080), a merge the sum and the one piece it is reading, whatever the number of pieces.
 # 64 MiB covers the process itself (31 MiB measured at 64×64), 16 × mesh bytes the meshes and
