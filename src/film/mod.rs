@@ -600,11 +600,12 @@ impl Film {
             "tile [{x0}, {x1}) × [{y0}, {y1}) outside the film's pixels {src:?}"
         );
         let (m, w) = (self.options.filter.margin(), self.window);
-        // The accumulation buffer: the rect with the filter's margin, within the window.
+        // The accumulation buffer: the rect with the filter's margin, within the window. Never
+        // empty: a rect within the source rect lies within the margin of the window.
         let bx = x0.saturating_sub(m).max(w.x0);
         let by = y0.saturating_sub(m).max(w.y0);
-        let bw = (x1.saturating_add(m)).min(w.x1).max(bx + 1) - bx;
-        let bh = (y1.saturating_add(m)).min(w.y1).max(by + 1) - by;
+        let bw = (x1.saturating_add(m)).min(w.x1) - bx;
+        let bh = (y1.saturating_add(m)).min(w.y1) - by;
         FilmTile {
             rect: TileRect { x0, y0, x1, y1 },
             index: y0 as u64 * self.options.width as u64 + x0 as u64,
