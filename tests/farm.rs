@@ -292,19 +292,14 @@ fn merge_refuses_pieces_of_other_renders() {
     r(&["s.json", "--samples", "1/2", "-o", "a.piece"]);
     r(&["s.json", "--samples", "2/2", "-o", "b.piece"]);
     // Another scene: the light changed.
-    std::fs::write(
-        dir.join("t.json"),
-        SCENE.replace("\"radiance\": 20", "\"radiance\": 21"),
-    )
-    .unwrap();
+    let variant = |name: &str, from: &str, to: &str| {
+        std::fs::write(dir.join(name), SCENE.replace(from, to)).unwrap();
+    };
+    variant("t.json", "\"radiance\": 20", "\"radiance\": 21");
     r(&["t.json", "--samples", "2/2", "-o", "other.piece"]);
     with_a(&dir, "other.piece", "different scenes");
     // Another resolution.
-    std::fs::write(
-        dir.join("u.json"),
-        SCENE.replace("\"width\": 64", "\"width\": 60"),
-    )
-    .unwrap();
+    variant("u.json", "\"width\": 64", "\"width\": 60");
     r(&["u.json", "--samples", "2/2", "-o", "res.piece"]);
     with_a(&dir, "res.piece", "64×48 and 60×48");
     // Overlapping sample ranges: 1/2 is samples 0..8, 2/4 is 4..8.
@@ -378,28 +373,10 @@ fn animated() -> String {
 fn frames_are_pieces_too_and_frames_do_not_mix() {
     let dir = scratch("frames");
     std::fs::write(dir.join("a.json"), animated()).unwrap();
-    let r = |args: &[&str]| {
-        let mut v = vec!["render", "a.json", "--spp", "4", "-q"];
-        v.extend(args);
-        ok(&dir, &v)
-    };
-    r(&[
-        "--frames",
-        "1..3",
-        "--samples",
-        "1/2",
-        "-o",
-        "f_%04d.s1.piece",
-    ]);
-    r(&[
-        "--frames",
-        "1..3",
-        "--samples",
-        "2/2",
-        "-o",
-        "f_%04d.s2.piece",
-    ]);
-    r(&["--frames", "1..3", "-o", "f_%04d.exr"]);
+    let r = |cmd: &str| okw(&dir, &format!("render a.json --spp 4 -q {cmd}"));
+    r("--frames 1..3 --samples 1/2 -o f_%04d.s1.piece");
+    r("--frames 1..3 --samples 2/2 -o f_%04d.s2.piece");
+    r("--frames 1..3 -o f_%04d.exr");
     for f in ["0001", "0002"] {
         let (a, b) = (format!("f_{f}.s1.piece"), format!("f_{f}.s2.piece"));
         let out = format!("m_{f}.exr");
@@ -423,14 +400,7 @@ fn frames_are_pieces_too_and_frames_do_not_mix() {
         "render a.json --spp 4 --frames 1..3 --samples 1/2 -o f_%04d.s1.piece --preview f_%04d.png",
     );
     assert!(dir.join("f_0001.png").is_file() && dir.join("f_0002.png").is_file());
-    let again = r(&[
-        "--frames",
-        "1..3",
-        "--samples",
-        "1/2",
-        "-o",
-        "f_%04d.s1.piece",
-    ]);
+    let again = r("--frames 1..3 --samples 1/2 -o f_%04d.s1.piece");
     assert!(again.stderr.is_empty(), "{}", again.stderr);
     let wrong = runw(
         &dir,

@@ -131,13 +131,18 @@ submit() {
     [[ -n "$render_job" && -n "$merge_job" ]] || fail "submit.sh printed no job ids: $outp"
 }
 
+# completed LABEL: waits for the submitted render array and merge; both must complete.
+completed() {
+    wait_jobs "$render_job" "$merge_job"
+    all_in COMPLETED "$render_job" || fail "$1: render tasks: $(job_states "$render_job" | tr '\n' ' ')"
+    all_in COMPLETED "$merge_job" || fail "$1: merge tasks: $(job_states "$merge_job" | tr '\n' ' ')"
+}
+
 # 1. One frame of a static scene as 4 sample ranges.
 t0=$SECONDS
 out1="$dir/cornell"
 submit scenes/cornell_box.json --samples 4 --spp 16 --seed 7 --out "$out1"
-wait_jobs "$render_job" "$merge_job"
-all_in COMPLETED "$render_job" || fail "cornell_box: render tasks: $(job_states "$render_job" | tr '\n' ' ')"
-all_in COMPLETED "$merge_job" || fail "cornell_box: merge: $(job_states "$merge_job" | tr '\n' ' ')"
+completed cornell_box
 n_pieces=$(find "$out1/pieces" -name 'cornell_box_s*of4.piece' | wc -l)
 ((n_pieces == 4)) || fail "cornell_box: $n_pieces pieces, not 4"
 grep -q 'rays/s' "$out1"/logs/render_*_0.log ||
@@ -151,9 +156,7 @@ say "cornell_box: 4 ranges + merge in $((SECONDS - t0)) s of wall time"
 t0=$SECONDS
 out2="$dir/orbit"
 submit scenes/seed_orbit.json --frames 12..14 --samples 2 --spp 8 --out "$out2"
-wait_jobs "$render_job" "$merge_job"
-all_in COMPLETED "$render_job" || fail "seed_orbit: render tasks: $(job_states "$render_job" | tr '\n' ' ')"
-all_in COMPLETED "$merge_job" || fail "seed_orbit: merge tasks: $(job_states "$merge_job" | tr '\n' ' ')"
+completed seed_orbit
 say "seed_orbit: 2 frames × 2 ranges + 2 merges in $((SECONDS - t0)) s of wall time"
 "$bin" render scenes/seed_orbit.json --frames 12..14 --spp 8 --threads 2 --quiet -o "$dir/orbit_single_%04d.exr"
 for f in 0012 0013; do
