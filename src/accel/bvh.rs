@@ -10,7 +10,7 @@
 //! Layout: the binary tree is collapsed into [`WIDTH`]-wide nodes (each node repeatedly
 //! absorbs the children of its largest-area interior child, as Embree's and pbrt's wide-BVH
 //! collapses do) and flattened depth-first into [`WideNode`] records of `32·WIDTH` bytes: the
-//! child boxes as SoA lanes `lo[axis][child]`, `hi[axis][child]`, and each child's
+//! child boxes as SoA lanes `b[side][axis][child]` (side 0 the lower corner, 1 the upper), and each child's
 //! `(index, count)`: `count == 0` → `index` is the child's own node; otherwise the child is a
 //! leaf of `count & !MIXED` primitives starting at `index` in the leaf-ordered primitive
 //! arrays. Unused slots hold an inverted (empty) box that no ray hits. Boxes are tested four at
@@ -106,15 +106,14 @@ pub const WIDTH: usize = 8;
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct WideNode {
-    lo: [[f32; WIDTH]; 3],
-    hi: [[f32; WIDTH]; 3],
+    /// `b[0]` the children's lower corners, `b[1]` their upper ones, `[axis][child]`.
+    b: [[[f32; WIDTH]; 3]; 2],
     index: [u32; WIDTH],
     count: [u32; WIDTH],
 }
 
 const EMPTY_NODE: WideNode = WideNode {
-    lo: [[f32::INFINITY; WIDTH]; 3],
-    hi: [[f32::NEG_INFINITY; WIDTH]; 3],
+    b: [[[f32::INFINITY; WIDTH]; 3], [[f32::NEG_INFINITY; WIDTH]; 3]],
     index: [0; WIDTH],
     count: [0; WIDTH],
 };
@@ -525,8 +524,8 @@ fn flatten(
             for (k, c) in ch.iter().enumerate() {
                 let (index, count) = flatten(&c.1, nodes, depth + 1, st, kinds, out);
                 for axis in 0..3 {
-                    n.lo[axis][k] = c.0.min[axis];
-                    n.hi[axis][k] = c.0.max[axis];
+                    n.b[0][axis][k] = c.0.min[axis];
+                    n.b[1][axis][k] = c.0.max[axis];
                 }
                 n.index[k] = index;
                 n.count[k] = count;
@@ -627,6 +626,11 @@ struct RayCtx {
     ix: Vec4,
     iy: Vec4,
     iz: Vec4,
+    /// Per axis, the side (`WideNode::b` index) of a box the ray enters by: 1 (the upper
+    /// corner) where the direction is negative. Chosen per ray rather than baked into one
+    /// monomorphised loop per octant: eight copies of the traversal (~50 KB of code per query
+    /// kind) thrashed the instruction cache on incoherent rays.
+    near: [usize; 3],
     tri: TriRay,
 }
 
@@ -653,6 +657,11 @@ impl RayCtx {
             ix: Vec4::splat(inv.x),
             iy: Vec4::splat(inv.y),
             iz: Vec4::splat(inv.z),
+            near: [
+                (inv.x < 0.0) as usize,
+                (inv.y < 0.0) as usize,
+                (inv.z < 0.0) as usize,
+            ],
             tri: TriRay::new(o, d),
         }
     }
@@ -670,25 +679,20 @@ impl RayCtx {
 }
 
 /// Slab test of the children of `n`: hit mask (bit k = child k) and entry distances.
-/// `NX` etc. = the direction is negative on that axis, so the near plane is `hi`.
 #[inline(always)]
-fn test_children<const NX: bool, const NY: bool, const NZ: bool>(
-    n: &WideNode,
-    r: &RayCtx,
-    t_max: f32,
-) -> (u32, [f32; WIDTH]) {
+fn test_children(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
     let mut mask = 0;
     let mut t = [0.0f32; WIDTH];
     let tmax = Vec4::splat(t_max);
     for h in 0..WIDTH / 4 {
-        let pick = |a: usize, neg: bool| {
-            let lo = Vec4::from_slice(&n.lo[a][4 * h..]);
-            let hi = Vec4::from_slice(&n.hi[a][4 * h..]);
-            if neg { (hi, lo) } else { (lo, hi) }
+        let pick = |a: usize| {
+            let near = Vec4::from_slice(&n.b[r.near[a]][a][4 * h..]);
+            let far = Vec4::from_slice(&n.b[1 - r.near[a]][a][4 * h..]);
+            (near, far)
         };
-        let (nx, fx) = pick(0, NX);
-        let (ny, fy) = pick(1, NY);
-        let (nz, fz) = pick(2, NZ);
+        let (nx, fx) = pick(0);
+        let (ny, fy) = pick(1);
+        let (nz, fz) = pick(2);
         let tn = ((nx - r.ox) * r.ix)
             .max((ny - r.oy) * r.iy)
             .max(((nz - r.oz) * r.iz).max(Vec4::ZERO));
@@ -882,17 +886,7 @@ impl Bvh {
         if !r.hit_box(&self.bounds, t_max) {
             return None;
         }
-        let neg = (r.ix.x < 0.0, r.iy.x < 0.0, r.iz.x < 0.0);
-        let (found, hit) = match neg {
-            (false, false, false) => self.traverse::<false, false, false, false>(&r, t_max),
-            (false, false, true) => self.traverse::<false, false, false, true>(&r, t_max),
-            (false, true, false) => self.traverse::<false, false, true, false>(&r, t_max),
-            (false, true, true) => self.traverse::<false, false, true, true>(&r, t_max),
-            (true, false, false) => self.traverse::<false, true, false, false>(&r, t_max),
-            (true, false, true) => self.traverse::<false, true, false, true>(&r, t_max),
-            (true, true, false) => self.traverse::<false, true, true, false>(&r, t_max),
-            (true, true, true) => self.traverse::<false, true, true, true>(&r, t_max),
-        };
+        let (found, hit) = self.traverse::<false>(&r, t_max);
         found.then_some(hit)
     }
 
@@ -906,26 +900,12 @@ impl Bvh {
         if !r.hit_box(&self.bounds, t_max) {
             return false;
         }
-        let neg = (r.ix.x < 0.0, r.iy.x < 0.0, r.iz.x < 0.0);
-        match neg {
-            (false, false, false) => self.traverse::<true, false, false, false>(&r, t_max).0,
-            (false, false, true) => self.traverse::<true, false, false, true>(&r, t_max).0,
-            (false, true, false) => self.traverse::<true, false, true, false>(&r, t_max).0,
-            (false, true, true) => self.traverse::<true, false, true, true>(&r, t_max).0,
-            (true, false, false) => self.traverse::<true, true, false, false>(&r, t_max).0,
-            (true, false, true) => self.traverse::<true, true, false, true>(&r, t_max).0,
-            (true, true, false) => self.traverse::<true, true, true, false>(&r, t_max).0,
-            (true, true, true) => self.traverse::<true, true, true, true>(&r, t_max).0,
-        }
+        self.traverse::<true>(&r, t_max).0
     }
 
     /// The traversal loop. `ANY`: return at the first hit (shadow rays).
     #[inline(always)]
-    fn traverse<const ANY: bool, const NX: bool, const NY: bool, const NZ: bool>(
-        &self,
-        r: &RayCtx,
-        t_max: f32,
-    ) -> (bool, RawHit) {
+    fn traverse<const ANY: bool>(&self, r: &RayCtx, t_max: f32) -> (bool, RawHit) {
         // Not zero-initialised: only entries below `sp` are ever read.
         let mut stack = [const { MaybeUninit::<(u32, u32, f32)>::uninit() }; STACK];
         let mut sp = 0usize;
@@ -947,7 +927,7 @@ impl Bvh {
         loop {
             if count == 0 {
                 let n = &nodes[index as usize];
-                let (mask, tn) = test_children::<NX, NY, NZ>(n, r, cull);
+                let (mask, tn) = test_children(n, r, cull);
                 if mask != 0 {
                     let k = mask.trailing_zeros() as usize;
                     if mask & (mask - 1) == 0 {

@@ -35,7 +35,9 @@
 //! and disks are primitives of the same tree (leaves holding one take a flagged slow path, so
 //! triangle-only leaves pay nothing). Traversal: fixed-size uninitialised stack (no
 //! allocation), nearest child first, far children culled on pop against the closest hit, per-ray
-//! inverse direction with the octant baked into monomorphised loops, pbrt's robust slab test
+//! inverse direction and, per axis, the near side of the boxes chosen by index (one loop for
+//! all octants: eight monomorphised copies cost 11 % of cornell_box's paths/s in instruction
+//! cache misses, interleaved A/B 1.108, 95 % 1.051–1.168), pbrt's robust slab test
 //! (far distance × (1 + 2γ₃)), and the watertight triangle test of Woop et al. 2013.
 //! The 8-wide collapse was chosen by measurement over binary (64-byte sibling pairs, i.e. two
 //! 32-byte nodes per cache line), 4- and 16-wide layouts; see [`bvh`].
