@@ -254,6 +254,27 @@ pub fn d65_norm(lambda: f32) -> f32 {
     }
 }
 
+/// [`d65_norm`] at four wavelengths: the cell index and weights of all lanes at once, then the
+/// same interpolation lane by lane, so the same values bit for bit. An RGB emitter evaluates
+/// this at every light sample and every emitter hit.
+#[inline]
+pub fn d65_norm4(lambda: glam::Vec4) -> glam::Vec4 {
+    use glam::Vec4;
+    let inside = lambda.cmpge(Vec4::splat(CIE_MIN)) & lambda.cmple(Vec4::splat(CIE_MAX));
+    if !inside.all() {
+        // Some lane outside [360, 830] (or NaN): zero there, as the scalar function.
+        return Vec4::from_array(lambda.to_array().map(d65_norm));
+    }
+    let t = (lambda - Vec4::splat(CIE_MIN)) * ((CIE_SAMPLES - 1) as f32 / (CIE_MAX - CIE_MIN));
+    // t ∈ [0, 94]: truncation to u32 is `locate`'s `t as usize`.
+    let i = t.as_uvec4().min(glam::UVec4::splat(CIE_SAMPLES as u32 - 2));
+    let w1 = t - i.as_vec4();
+    let i = i.to_array().map(|i| i as usize);
+    let lo = Vec4::from_array(i.map(|i| NODES.d65[i]));
+    let hi = Vec4::from_array(i.map(|i| NODES.d65[i + 1]));
+    (lo * (Vec4::ONE - w1) + hi * w1) * D65_NORMALIZATION
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,6 +348,29 @@ mod tests {
         assert!((xyz_bar(830.0).x - 0.000001251141).abs() < 1e-12);
         assert!((d65_norm(830.0) - 60.3125 / 98.99741751876255).abs() < 1e-6);
         assert_eq!(y_bar(577.3), xyz_bar(577.3).y);
+    }
+
+    #[test]
+    fn d65_four_lanes_are_the_scalar_values_bit_for_bit() {
+        let check = |l: [f32; 4]| {
+            let v = d65_norm4(glam::Vec4::from_array(l)).to_array();
+            for k in 0..4 {
+                assert_eq!(v[k].to_bits(), d65_norm(l[k]).to_bits(), "λ = {}", l[k]);
+            }
+        };
+        // Every 0.01 nm over the range, the nodes themselves, both ends exactly.
+        for i in 0..47_000 {
+            let l = 360.0 + i as f32 * 0.01;
+            check([
+                l,
+                830.0 - i as f32 * 0.01,
+                360.0 + (i % 95) as f32 * 5.0,
+                830.0,
+            ]);
+        }
+        check([360.0, 830.0, 359.99, 600.0]);
+        check([f32::NAN, 500.0, 830.01, -1.0]);
+        check([f32::INFINITY, f32::NEG_INFINITY, 550.0, 551.0]);
     }
 
     #[test]

@@ -79,9 +79,12 @@ impl Spectrum {
                 scale,
                 illuminant: true,
             } => {
-                let d65 = SampledSpectrum::from_fn(|i| cie::d65_norm(wl.lambda[i]));
+                let d65 = SampledSpectrum(cie::d65_norm4(wl.lambda.0));
                 SampledSpectrum(rgb2spec::eval_sigmoid4(*coeffs, wl.lambda.0) * *scale) * d65
             }
+            // Tabulated (a conductor's η and k: 2 tables looked up 4 times at every vertex on
+            // it, in its NEE evaluation and again when it is sampled): memoised per thread.
+            Spectrum::Piecewise(p) => SampledSpectrum(p.eval4(wl.lambda.0)),
             _ => SampledSpectrum::from_fn(|i| self.eval_one(wl.lambda[i])),
         }
     }
@@ -102,7 +105,7 @@ impl Spectrum {
 }
 
 /// A piecewise-linear spectrum over strictly increasing wavelengths, zero outside its range.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct PiecewiseLinear {
     lambda: Vec<f32>,
     values: Vec<f32>,
@@ -113,6 +116,50 @@ pub struct PiecewiseLinear {
     grid: Vec<u32>,
     /// Cells per nanometre.
     grid_scale: f32,
+    /// Unique per table built ([`PiecewiseLinear::new`]; clones share it, and their values):
+    /// the key of [`PiecewiseLinear::eval4`]'s memo, which an address could not be (a table
+    /// freed and another built at the same address).
+    id: u64,
+}
+
+/// Equal tables are equal whatever their ids.
+impl PartialEq for PiecewiseLinear {
+    fn eq(&self, o: &Self) -> bool {
+        self.lambda == o.lambda && self.values == o.values
+    }
+}
+
+/// The values tabulated spectra last took on this thread, at which four wavelengths: a path's
+/// wavelengths stay the same from vertex to vertex, and a BSDF evaluates its tables at a vertex
+/// both for next-event estimation and for sampling, so most lookups repeat the previous one.
+/// Direct-mapped by table id; an entry is used only for the same id and equal wavelengths (NaN
+/// never matches; -0 and +0 compare equal and give the same value), so values are the computed
+/// ones bit for bit.
+mod memo {
+    use glam::Vec4;
+    use std::cell::Cell;
+
+    pub const SLOTS: usize = 8;
+
+    #[derive(Clone, Copy)]
+    pub struct Entry {
+        /// 0: empty (ids start at 1).
+        pub id: u64,
+        pub lambda: Vec4,
+        pub value: Vec4,
+    }
+
+    const EMPTY: Entry = Entry {
+        id: 0,
+        lambda: Vec4::ZERO,
+        value: Vec4::ZERO,
+    };
+
+    thread_local! {
+        pub static MEMO: [Cell<Entry>; SLOTS] = const { [const { Cell::new(EMPTY) }; SLOTS] };
+    }
+
+    pub static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 }
 
 impl PiecewiseLinear {
@@ -136,7 +183,27 @@ impl PiecewiseLinear {
             values,
             grid,
             grid_scale,
+            id: memo::NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
+    }
+
+    /// [`Self::eval`] at four wavelengths, through the thread's memo (see [`memo`]).
+    #[inline]
+    pub fn eval4(&self, lambda: glam::Vec4) -> glam::Vec4 {
+        memo::MEMO.with(|m| {
+            let slot = &m[self.id as usize & (memo::SLOTS - 1)];
+            let e = slot.get();
+            if e.id == self.id && e.lambda.cmpeq(lambda).all() {
+                return e.value;
+            }
+            let value = glam::Vec4::from_array(lambda.to_array().map(|l| self.eval(l)));
+            slot.set(memo::Entry {
+                id: self.id,
+                lambda,
+                value,
+            });
+            value
+        })
     }
 
     pub fn lambda(&self) -> &[f32] {
@@ -172,6 +239,7 @@ impl PiecewiseLinear {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec4;
 
     #[test]
     fn piecewise_is_zero_outside_and_linear_inside() {
@@ -217,6 +285,39 @@ mod tests {
                     values[i - 1] * (1.0 - t) + values[i] * t
                 };
                 assert_eq!(p.eval(l).to_bits(), expect.to_bits(), "λ = {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn memoised_eval4_is_eval_whatever_the_order_of_lookups() {
+        // More tables than memo slots (so ids collide in a slot), clones (which share an id),
+        // tables built and dropped in turn, and wavelengths that change, repeat or differ in
+        // one lane only: every memoised value must be the one `eval` computes, bit for bit.
+        let mut rng = crate::sampling::Rng::from_u64(11);
+        let table = |k: usize| {
+            let lambda: Vec<f32> = (0..20).map(|i| 360.0 + 25.0 * i as f32).collect();
+            let values = (0..20).map(|i| ((i * (k + 3)) % 13) as f32 * 0.1).collect();
+            PiecewiseLinear::new(lambda, values)
+        };
+        let mut tables: Vec<PiecewiseLinear> = (0..3 * memo::SLOTS).map(table).collect();
+        tables.push(tables[5].clone());
+        let mut lambda = Vec4::splat(500.0);
+        for step in 0..20_000 {
+            match rng.next_1d() {
+                u if u < 0.4 => {}
+                u if u < 0.6 => lambda.x = 350.0 + 500.0 * rng.next_1d(),
+                u if u < 0.65 => {
+                    // Rebuild one table: its successor must not see its old entries.
+                    let k = (rng.next_1d() * tables.len() as f32) as usize % tables.len();
+                    tables[k] = table(step % 7);
+                }
+                _ => lambda = Vec4::from_array([0; 4].map(|_| 350.0 + 500.0 * rng.next_1d())),
+            }
+            let p = &tables[(rng.next_1d() * tables.len() as f32) as usize % tables.len()];
+            let got = p.eval4(lambda);
+            for i in 0..4 {
+                assert_eq!(got[i].to_bits(), p.eval(lambda[i]).to_bits(), "step {step}");
             }
         }
     }
