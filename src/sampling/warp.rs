@@ -12,13 +12,13 @@ pub fn square_to_uniform_disk_concentric(u: Vec2) -> Vec2 {
     }
     // θ = π/4 · (y/x) on the wedges |x| > |y|, π/2 − π/4 · (x/y) on the others, whose (cos θ,
     // sin θ) is (sin a, cos a) of a = π/4 · (x/y): |a| ≤ π/4 either way.
-    if o.x.abs() > o.y.abs() {
-        let (s, c) = sin_cos_quarter_pi((PI / 4.0) * (o.y / o.x));
-        o.x * Vec2::new(c, s)
-    } else {
-        let (s, c) = sin_cos_quarter_pi((PI / 4.0) * (o.x / o.y));
-        o.y * Vec2::new(s, c)
-    }
+    // Branch-free: which wedge is a coin flip per sample, so a branch would be mispredicted
+    // half the time; the selects keep the same operations on the same values.
+    let wide = o.x.abs() > o.y.abs();
+    let (num, den) = if wide { (o.y, o.x) } else { (o.x, o.y) };
+    let (s, c) = sin_cos_quarter_pi((PI / 4.0) * (num / den));
+    let (a, b) = if wide { (c, s) } else { (s, c) };
+    den * Vec2::new(a, b)
 }
 
 /// `(sin a, cos a)` for |a| ≤ π/4 by their Taylor polynomials to degree 9 and 8 (truncation
@@ -27,9 +27,11 @@ pub fn square_to_uniform_disk_concentric(u: Vec2) -> Vec2 {
 #[inline]
 fn sin_cos_quarter_pi(a: f32) -> (f32, f32) {
     let a2 = a * a;
-    let s =
-        a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 / 362_880.0))));
-    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 / 40_320.0)));
+    let s = a
+        * (1.0
+            + a2 * (-1.0 / 6.0
+                + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362_880.0)))));
+    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40_320.0))));
     (s, c)
 }
 
