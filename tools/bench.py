@@ -365,7 +365,7 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
              f"Written by `tools/bench.py` on {datetime.date.today()}, commit {git_commit()}, "
              f"on {machine()}. Ladder {ladder} spp"
              + ("" if ladder_alone == ladder else f" ({ladder_alone} for the scenes neumann renders alone)")
-             + f", {repeats} renders per point, renderers "
+             + f", {repeats} render{'' if repeats == 1 else 's'} per point, renderers "
              "interleaved point by point. neumann is timed as a whole process; Mitsuba "
              "(`llvm_ad_spectral`) in-process with its JIT excluded (timed below), launches under "
              "16 M paths timed on a larger launch and scaled. relMSE against the committed "
