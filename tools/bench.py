@@ -260,7 +260,7 @@ def main(argv=None) -> int:
         conv = bench.converter.convert_file(scene)
         neumann_only = conv.needs_bands() or conv.animated()
         scene_sampler = (json.loads(scene.read_text()).get("sensor", {}).get("sampler", {})
-                         .get("type", "independent"))
+                         .get("type", "zsobol"))  # neumann's default (scenes/README.md)
         H, W = conv.height, conv.width
         rows, jit = [], {}
         msc, per_spp = {}, {}

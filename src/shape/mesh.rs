@@ -291,6 +291,17 @@ impl Mesh {
     /// Uniform point by area (Mitsuba's `Mesh::sample_position`): `u.y` picks a triangle from
     /// the area CDF and is then reused; `n` is the interpolated vertex normal if any.
     pub(crate) fn sample_area(&self, cdf: &AreaCdf, u: Vec2) -> PositionSample {
+        if let Some(q) = &cdf.parallelogram {
+            let (p, uv) = q.at(u);
+            let ng = if self.flip_normals { -q.ng } else { q.ng };
+            return PositionSample {
+                p,
+                n: ng,
+                ng,
+                uv,
+                pdf: cdf.inv_total,
+            };
+        }
         let (f, uy) = cdf.sample_reuse(u.y);
         let [i0, i1, i2] = self.indices[f].map(|i| i as usize);
         let (p0, p1, p2) = (self.positions[i0], self.positions[i1], self.positions[i2]);
@@ -335,6 +346,83 @@ pub struct AreaCdf {
     /// precision ([`Mesh::normals_are_flat`]: `rectangle`, `cube`, flat-shaded OBJ/PLY): hits and
     /// samples then take the geometric normal as shading normal and skip the interpolation.
     pub flat: bool,
+    /// The mesh is one parallelogram (a `rectangle`, a quad), sampled in one affine step.
+    pub parallelogram: Option<Parallelogram>,
+}
+
+/// A flat mesh of two triangles that tile the parallelogram `p0 + s·es + t·et`, (s, t) ∈ [0, 1]²,
+/// wound alike, with vertex uvs affine over it (`uv0 + s·uv_s + t·uv_t`): a `rectangle`, or a quad
+/// from a file. Sampled as Mitsuba samples its `rectangle` (`p = to_world(2u − 1)`, `uv = u`):
+/// `(s, t) = u`, instead of a triangle picked by `u.y` and a triangle warp. The density is the
+/// same uniform 1/A, and a hit at the sampled point reports the sampled uv and normal, since
+/// both triangles interpolate the same affine uv and share the plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parallelogram {
+    p0: Vec3,
+    es: Vec3,
+    et: Vec3,
+    uv0: Vec2,
+    uv_s: Vec2,
+    uv_t: Vec2,
+    /// Unit geometric normal, `es × et` (both triangles' winding), before `flip_normals`.
+    ng: Vec3,
+}
+
+impl Parallelogram {
+    /// The parallelogram `mesh` is, if it is one: two triangles sharing an edge (by vertex
+    /// index) and wound alike, whose fourth corner closes the parallelogram in position and in
+    /// uv to within rounding (1e-5 of the coordinates' magnitude), with uvs and flat normals.
+    pub fn of(mesh: &Mesh, flat: bool) -> Option<Self> {
+        let [a, b]: [[u32; 3]; 2] = mesh.indices.as_slice().try_into().ok()?;
+        let uvs = mesh.uvs.as_ref()?;
+        if !flat {
+            return None;
+        }
+        // The vertex of a triangle that the other lacks (exactly one: they share an edge).
+        let lone = |t: [u32; 3], o: [u32; 3]| {
+            let mut it = (0..3).filter(|&k| !o.contains(&t[k]));
+            match (it.next(), it.next()) {
+                (Some(k), None) => Some(k),
+                _ => None,
+            }
+        };
+        let (ka, kb) = (lone(a, b)?, lone(b, a)?);
+        // a = (o1, c1, c2) in its winding; b must be (o2, c2, c1) to face the same way.
+        let (o1, c1, c2) = (a[ka], a[(ka + 1) % 3], a[(ka + 2) % 3]);
+        let o2 = b[kb];
+        if (b[(kb + 1) % 3], b[(kb + 2) % 3]) != (c2, c1) {
+            return None;
+        }
+        let closes = |v: [Vec3; 4]| {
+            let scale = v.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+            (v[3] - (v[1] + v[2] - v[0])).abs().max_element() <= 1e-5 * scale
+        };
+        let [po1, pc1, pc2, po2] = [o1, c1, c2, o2].map(|i| mesh.positions[i as usize]);
+        let [to1, tc1, tc2, to2] = [o1, c1, c2, o2].map(|i| uvs[i as usize].extend(0.0));
+        if !closes([po1, pc1, pc2, po2]) || !closes([to1, tc1, tc2, to2]) {
+            return None;
+        }
+        let (es, et) = (pc1 - po1, pc2 - po1);
+        let ng = normalize_any(es.cross(et));
+        (ng != Vec3::ZERO).then_some(Parallelogram {
+            p0: po1,
+            es,
+            et,
+            uv0: to1.truncate(),
+            uv_s: (tc1 - to1).truncate(),
+            uv_t: (tc2 - to1).truncate(),
+            ng,
+        })
+    }
+
+    /// The point and uv at parallelogram coordinates `u`.
+    #[inline]
+    pub fn at(&self, u: Vec2) -> (Vec3, Vec2) {
+        (
+            self.p0 + self.es * u.x + self.et * u.y,
+            self.uv0 + self.uv_s * u.x + self.uv_t * u.y,
+        )
+    }
 }
 
 impl AreaCdf {
@@ -353,11 +441,13 @@ impl AreaCdf {
             cdf.extend(running.iter().map(|&a| (a / total) as f32));
             cdf[n] = 1.0;
         }
+        let flat = mesh.normals_are_flat();
         AreaCdf {
             cdf,
             total,
             inv_total: (1.0 / total) as f32,
-            flat: mesh.normals_are_flat(),
+            flat,
+            parallelogram: Parallelogram::of(mesh, flat),
         }
     }
 

@@ -720,6 +720,77 @@ fn mesh_sample_area_is_uniform_by_area() {
 }
 
 #[test]
+fn parallelograms_are_sampled_in_one_step_where_a_hit_reports_the_same_point() {
+    let shear = tf(Mat4::from_translation(Vec3::new(3.0, -2.0, 40.0))
+        * Mat4::from_cols_array(&[
+            1., 0., 0., 0., 0.7, 1., 0., 0., 0.3, 0., 2., 0., 0., 0., 0., 1.,
+        ])
+        * Mat4::from_rotation_x(0.4));
+    let quad = |corner: Vec3| Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, corner],
+        normals: None,
+        uvs: Some(vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE]),
+        indices: vec![[0, 1, 2], [3, 2, 1]],
+        flip_normals: false,
+    };
+    let of = |m: &Mesh| mesh::Parallelogram::of(m, m.normals_are_flat());
+    // A rectangle under any affine map, and a quad from a file, are parallelograms.
+    for t in [Transform::IDENTITY, shear] {
+        assert!(of(&Mesh::rectangle(&t)).is_some());
+    }
+    assert!(of(&quad(Vec3::new(1.0, 1.0, 0.0))).is_some());
+    // Not one: a kite, a fold, opposite windings, no uvs, uvs not affine, three triangles,
+    // unshared vertices, vertex normals that are not flat (a mirrored rectangle's).
+    assert!(of(&quad(Vec3::new(1.2, 1.0, 0.0))).is_none());
+    assert!(of(&quad(Vec3::new(1.0, 1.0, 0.1))).is_none());
+    let mut m = quad(Vec3::new(1.0, 1.0, 0.0));
+    m.indices[1] = [3, 1, 2];
+    assert!(of(&m).is_none());
+    let mut m = quad(Vec3::new(1.0, 1.0, 0.0));
+    m.uvs = None;
+    assert!(of(&m).is_none());
+    let mut m = quad(Vec3::new(1.0, 1.0, 0.0));
+    m.uvs.as_mut().unwrap()[3] = Vec2::new(1.0, 0.9);
+    assert!(of(&m).is_none());
+    let mut m = quad(Vec3::new(1.0, 1.0, 0.0));
+    m.indices.push([0, 1, 3]);
+    assert!(of(&m).is_none());
+    let mut m = quad(Vec3::new(1.0, 1.0, 0.0));
+    m.positions.extend([Vec3::X, Vec3::Y]);
+    m.uvs.as_mut().unwrap().extend([Vec2::X, Vec2::Y]);
+    m.indices[1] = [3, 5, 4];
+    assert!(of(&m).is_none());
+    assert!(
+        of(&Mesh::rectangle(&tf(Mat4::from_scale(Vec3::new(
+            -1.0, 1.0, 1.0
+        )))))
+        .is_none()
+    );
+    // Each sampled point lies on the surface, where a ray meets it with the sampled uv and
+    // normal; with `u` Mitsuba's rectangle parameters (uv = u).
+    let mut rng = Rng::from_u64(31);
+    for flip in [false, true] {
+        let mesh = Mesh {
+            flip_normals: flip,
+            ..Mesh::rectangle(&shear)
+        };
+        let g = Shapes::new(vec![Shape::mesh(mesh).unwrap()]);
+        let s = g.shape(0);
+        for _ in 0..2000 {
+            let u = rng.next_2d();
+            let ps = s.sample_area(u);
+            assert!((ps.uv - u).abs().max_element() < 1e-5, "{:?} {u:?}", ps.uv);
+            let o = ps.p + ps.ng * 3.0;
+            let it = g.intersect(&Ray::new(o, -ps.ng), f32::INFINITY).unwrap();
+            assert!((it.p - ps.p).length() < 1e-4, "{:?} {:?}", it.p, ps.p);
+            assert!((it.uv - ps.uv).abs().max_element() < 1e-5);
+            assert!(it.ng.dot(ps.ng) > 1.0 - 1e-6 && ps.n == ps.ng);
+            assert!(approx(ps.pdf, 1.0 / s.area(), 1e-6));
+        }
+    }
+}
+
+#[test]
 fn sphere_and_disk_sample_area_means() {
     let mut rng = Rng::from_u64(5);
     let c = Vec3::new(1.0, -2.0, 0.5);
