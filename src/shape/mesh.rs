@@ -289,7 +289,8 @@ impl Mesh {
     }
 
     /// Uniform point by area (Mitsuba's `Mesh::sample_position`): `u.y` picks a triangle from
-    /// the area CDF and is then reused; `n` is the interpolated vertex normal if any.
+    /// the area CDF and is then reused; `n` is the interpolated vertex normal if any. A mesh
+    /// that is one [`Parallelogram`] maps `u` onto it directly (Mitsuba's `rectangle`).
     pub(crate) fn sample_area(&self, cdf: &AreaCdf, u: Vec2) -> PositionSample {
         if let Some(q) = &cdf.parallelogram {
             let (p, uv) = q.at(u);
