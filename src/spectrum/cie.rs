@@ -201,6 +201,9 @@ const fn build_nodes() -> Nodes {
 
 static NODES: Nodes = build_nodes();
 
+/// Node intervals per nanometre: `t = (λ − 360) · NODES_PER_NM` is the position in the table.
+const NODES_PER_NM: f32 = (CIE_SAMPLES - 1) as f32 / (CIE_MAX - CIE_MIN);
+
 /// Left node index and weight of the right node for `lambda`, or `None` outside [360, 830].
 /// Direct index arithmetic as in Mitsuba (`t = (λ − 360)·94/470`, `i0 = min(⌊t⌋, 93)`), no search.
 #[inline(always)]
@@ -209,7 +212,7 @@ fn locate(lambda: f32) -> Option<(usize, f32)> {
     if !(CIE_MIN..=CIE_MAX).contains(&lambda) {
         return None;
     }
-    let t = (lambda - CIE_MIN) * ((CIE_SAMPLES - 1) as f32 / (CIE_MAX - CIE_MIN));
+    let t = (lambda - CIE_MIN) * NODES_PER_NM;
     let i = (t as usize).min(CIE_SAMPLES - 2);
     Some((i, t - i as f32))
 }
@@ -265,7 +268,7 @@ pub fn d65_norm4(lambda: glam::Vec4) -> glam::Vec4 {
         // Some lane outside [360, 830] (or NaN): zero there, as the scalar function.
         return Vec4::from_array(lambda.to_array().map(d65_norm));
     }
-    let t = (lambda - Vec4::splat(CIE_MIN)) * ((CIE_SAMPLES - 1) as f32 / (CIE_MAX - CIE_MIN));
+    let t = (lambda - Vec4::splat(CIE_MIN)) * NODES_PER_NM;
     // t ∈ [0, 94]: truncation to u32 is `locate`'s `t as usize`.
     let i = t.as_uvec4().min(glam::UVec4::splat(CIE_SAMPLES as u32 - 2));
     let w1 = t - i.as_vec4();
