@@ -54,8 +54,10 @@ struct RenderArgs {
     /// Random seed (default: the scene's sampler.seed).
     #[arg(long)]
     seed: Option<u64>,
-    /// Sample generator (default: the scene's sampler.type): independent, or zsobol
-    /// (Owen-scrambled Sobol', lower noise at equal spp; best at power-of-two spp).
+    /// Sample generator (default: the scene's sampler.type): independent, zsobol (Owen-scrambled
+    /// Sobol' in Morton order: lower noise at equal spp, spread as blue noise; best at
+    /// power-of-two spp), or paddedsobol (the same points per pixel, pixels randomised apart:
+    /// as low a noise per pixel, cheaper per sample).
     #[arg(long, value_enum)]
     sampler: Option<SamplerArg>,
     /// Worker threads (default: all cores).
@@ -75,7 +77,7 @@ struct RenderArgs {
     spectral_bands: u32,
     /// Write the per-pixel variance of the mean as extra channels (var.R, var.G, var.B),
     /// estimated from the spread of the pixel's samples: valid for the independent sampler only
-    /// (with zsobol the samples are correlated, and a warning says so).
+    /// (with zsobol or paddedsobol the samples are correlated, and a warning says so).
     #[arg(long)]
     variance: bool,
     /// Write the film state (sums, weights, second moments, spp, seed, scene digest) every
@@ -477,7 +479,8 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
         )));
     }
     if a.variance && !opts.sampler.has_independent_samples() {
-        // The spread of correlated samples is not the variance of their mean (sampling::zsobol).
+        // The spread of correlated samples is not the variance of their mean (sampling::zsobol,
+        // sampling::padded_sobol).
         eprintln!(
             "neumann: warning: --variance with the {} sampler: its samples are not independent, \
              so var.* is not the variance of the pixel mean (estimate it from renders with \

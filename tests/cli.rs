@@ -314,6 +314,14 @@ fn sampler_flag_overrides_the_scene_and_variance_warns_for_zsobol() {
     render("d.exr", &[]);
     let d = Image::read_exr(dir.join("d.exr")).unwrap();
     assert_eq!(z.channel("R"), d.channel("R"));
+    // paddedsobol: warned for --variance as well, and another image again.
+    let warned = render("p.exr", &["--sampler", "paddedsobol", "--variance"]);
+    assert!(
+        warned.contains("warning") && warned.contains("paddedsobol"),
+        "{warned}"
+    );
+    let p = Image::read_exr(dir.join("p.exr")).unwrap();
+    assert!(p.channel("R") != z.channel("R") && p.channel("R") != i.channel("R"));
 }
 
 #[test]

@@ -103,7 +103,7 @@ fn spp_of(exr: &Path) -> f64 {
 fn sample_ranges_merge_into_the_single_render() {
     let dir = setup("ranges");
     let common = ["--spp", "16", "--spectral-bands", "4", "--variance", "-q"];
-    for sampler in ["independent", "zsobol"] {
+    for sampler in ["independent", "zsobol", "paddedsobol"] {
         let with = |extra: &[&str]| -> Vec<String> {
             let mut v: Vec<String> = ["render", "s.json", "--sampler", sampler]
                 .iter()

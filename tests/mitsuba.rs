@@ -85,3 +85,30 @@ fn zsobol_agrees_with_mitsuba_over_seeds() {
         }
     }
 }
+
+/// The `paddedsobol` sampler against Mitsuba, as zsobol above (8 seeds × 32 spp): metals
+/// (conductors, the light BVH over an environment and small lights) and seed_case1 (a point
+/// light, glass), where the bench runs it; the replicates 1 % brighter fail on metals.
+#[test]
+fn paddedsobol_agrees_with_mitsuba_over_seeds() {
+    let (all, _) = cases::list(&common::repo()).unwrap();
+    for name in ["metals", "seed_case1"] {
+        let case = all.iter().find(|c| c.name == name).expect("reference");
+        let reps = cases::render_replicates(case, SamplerType::PaddedSobol, 32, 8).unwrap();
+        let o = cases::compare_replicates(&reps, 1.0).unwrap();
+        println!("{}", cases::summary_table(std::slice::from_ref(&o)));
+        assert!(
+            o.report.pass,
+            "{name}: paddedsobol disagrees with Mitsuba:\n{}",
+            o.report
+        );
+        if name == "metals" {
+            let o = cases::compare_replicates(&reps, 1.01).unwrap();
+            assert!(
+                !o.report.pass,
+                "a ×1.01 paddedsobol mean passed:\n{}",
+                o.report
+            );
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Every scene renders bit-identically to the recorded hashes (tests/data/render_hashes.txt):
 //! restructuring that claims to preserve behaviour must keep every image, channel and variance
 //! estimate exactly. Each scene is rendered at 4 spp with a fixed seed, under its own strategy
-//! and under the two single strategies, and the developed RGB, XYZ, 4 spectral bands and the
+//! and under the two single strategies, and under each sampler, and the developed RGB, XYZ, 4 spectral bands and the
 //! variance of the mean are hashed (FNV-1a over the f32 bits).
 //!
 //! The renderer calls libm (`sinf`, `expf`, `powf`, …), whose results glibc may pick by CPU
@@ -14,7 +14,7 @@ mod common;
 use common::*;
 use neumann::film::OutputColor;
 use neumann::integrator::Strategy;
-use neumann::render::{RenderSettings, Silent, render};
+use neumann::render::{RenderSettings, SamplerType, Silent, render};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -66,7 +66,11 @@ fn libm_fingerprint() -> u64 {
     h.0
 }
 
-fn render_hash(path: &std::path::Path, strategy: Option<Strategy>) -> u64 {
+fn render_hash(
+    path: &std::path::Path,
+    strategy: Option<Strategy>,
+    sampler: Option<SamplerType>,
+) -> u64 {
     let job = load(path);
     let mut settings = RenderSettings {
         spp: SPP,
@@ -76,6 +80,9 @@ fn render_hash(path: &std::path::Path, strategy: Option<Strategy>) -> u64 {
     };
     if let Some(s) = strategy {
         settings.integrator.strategy = s;
+    }
+    if let Some(s) = sampler {
+        settings.sampler = s;
     }
     let out = render(&job.scene, &settings, &Silent);
     let mut h = Fnv::new();
@@ -106,7 +113,19 @@ fn current() -> BTreeMap<String, String> {
         ] {
             m.insert(
                 format!("{name}/{tag}"),
-                format!("{:016x}", render_hash(&path, s)),
+                format!("{:016x}", render_hash(&path, s, None)),
+            );
+        }
+        // Every sampler, under the scene's own strategy (the scene's own sampler is one of them:
+        // its image is the `scene` one, recorded twice).
+        for sampler in [
+            SamplerType::Independent,
+            SamplerType::ZSobol,
+            SamplerType::PaddedSobol,
+        ] {
+            m.insert(
+                format!("{name}/sampler_{}", sampler.name()),
+                format!("{:016x}", render_hash(&path, None, Some(sampler))),
             );
         }
     }

@@ -2,9 +2,11 @@
 """Interleaved A/B timing of neumann renders (the machine drifts by +-20 % over minutes, so only
 ratios of runs taken in turn mean anything).
 
-    python3 tools/ab_bench.py A:BIN_A:SCENE_A B:BIN_B:SCENE_B [--pairs 6] [--spp N] [--threads T]
+    python3 tools/ab_bench.py A:BIN_A:SCENE_A[:SAMPLER] B:BIN_B:SCENE_B[:SAMPLER] [--pairs 6]
+        [--spp N] [--threads T]
 
-Each argument is LABEL:BINARY:SCENE. The runs alternate A, B, A, B, ... (the order within a
+Each argument is LABEL:BINARY:SCENE, optionally with a fourth field, the --sampler of that side
+(default: the scene's). The runs alternate A, B, A, B, ... (the order within a
 pair flips every pair, so neither side always runs first); each run renders SCENE to a scratch
 EXR and reports neumann's own "M paths/s" (render loop only, no scene load or BVH build). Prints
 every pair's ratio B/A of paths/s, their median and their geometric mean with a 95 % interval
@@ -16,6 +18,9 @@ every pair's ratio B/A of paths/s, their median and their geometric mean with a 
     # the cost of blur: a blurred scene against its static version, one build
     python3 tools/ab_bench.py static:target/release/neumann:scenes/cornell_box.json \\
         blurred:target/release/neumann:scenes/cornell_motion.json
+    # two samplers, one build and scene
+    python3 tools/ab_bench.py z:target/release/neumann:scenes/metals.json:zsobol \\
+        p:target/release/neumann:scenes/metals.json:paddedsobol
 """
 import argparse
 import math
@@ -33,8 +38,10 @@ T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
 
 
-def run(binary, scene, spp, threads, out):
+def run(binary, scene, sampler, spp, threads, out):
     cmd = [binary, "render", scene, "-o", out]
+    if sampler:
+        cmd += ["--sampler", sampler]
     if spp:
         cmd += ["--spp", str(spp)]
     env = dict(os.environ)
@@ -51,18 +58,18 @@ def run(binary, scene, spp, threads, out):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("a", help="LABEL:BINARY:SCENE")
-    ap.add_argument("b", help="LABEL:BINARY:SCENE")
+    ap.add_argument("a", help="LABEL:BINARY:SCENE[:SAMPLER]")
+    ap.add_argument("b", help="LABEL:BINARY:SCENE[:SAMPLER]")
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--spp", type=int, default=0, help="override the scenes' spp")
     ap.add_argument("--threads", type=int, default=0, help="RAYON_NUM_THREADS (default: all)")
     args = ap.parse_args()
     sides = []
     for s in (args.a, args.b):
-        parts = s.split(":", 2)
-        if len(parts) != 3:
-            sys.exit(f"ab_bench: expected LABEL:BINARY:SCENE, got {s!r}")
-        sides.append(parts)
+        parts = s.split(":", 3)
+        if len(parts) not in (3, 4):
+            sys.exit(f"ab_bench: expected LABEL:BINARY:SCENE[:SAMPLER], got {s!r}")
+        sides.append(parts + [""] * (4 - len(parts)))
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "ab.exr")
         ratios = []
@@ -70,8 +77,8 @@ def main():
             order = (0, 1) if i % 2 == 0 else (1, 0)
             rate = {}
             for k in order:
-                label, binary, scene = sides[k]
-                rate[k] = run(binary, scene, args.spp, args.threads, out)
+                label, binary, scene, sampler = sides[k]
+                rate[k] = run(binary, scene, sampler, args.spp, args.threads, out)
             ratios.append(rate[1] / rate[0])
             print(f"pair {i + 1}: {sides[0][0]} {rate[0]:.3f}, {sides[1][0]} {rate[1]:.3f} M paths/s,"
                   f" ratio {ratios[-1]:.3f}", flush=True)

@@ -149,10 +149,8 @@ pub fn load(
     if film.filter() != settings.filter {
         return refuse("another reconstruction filter than the scene's".into());
     }
-    let sampler = match info.sampler.as_str() {
-        "independent" => SamplerType::Independent,
-        "zsobol" => SamplerType::ZSobol,
-        other => return refuse(format!("unknown sampler `{other}`")),
+    let Some(sampler) = SamplerType::from_name(&info.sampler) else {
+        return refuse(format!("unknown sampler `{}`", info.sampler));
     };
     if asked.seed.is_some_and(|s| s != range.seed) {
         return refuse(format!(

@@ -18,6 +18,7 @@ pub mod validate;
 pub enum SamplerArg {
     Independent,
     Zsobol,
+    Paddedsobol,
 }
 
 impl From<SamplerArg> for neumann::render::SamplerType {
@@ -25,6 +26,7 @@ impl From<SamplerArg> for neumann::render::SamplerType {
         match s {
             SamplerArg::Independent => Self::Independent,
             SamplerArg::Zsobol => Self::ZSobol,
+            SamplerArg::Paddedsobol => Self::PaddedSobol,
         }
     }
 }

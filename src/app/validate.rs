@@ -16,11 +16,13 @@ pub struct ValidateArgs {
     /// Only these scenes (names without .json).
     #[arg(long)]
     pub scene: Vec<String>,
-    /// Override the test spp of every scene (with --sampler zsobol: of each replicate).
+    /// Override the test spp of every scene (with a sampler other than independent: of each
+    /// replicate).
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Sampler of the test renders: independent (one render; our variance from its samples)
-    /// or zsobol (--replicates renders with different seeds; our variance from their spread).
+    /// Sampler of the test renders: independent (one render; our variance from its samples),
+    /// or zsobol or paddedsobol (--replicates renders with different seeds; our variance from
+    /// their spread).
     #[arg(long, value_enum, default_value = "independent")]
     pub sampler: super::SamplerArg,
     /// Renders with different seeds per scene, for a sampler other than independent.

@@ -37,7 +37,7 @@ pub struct StateInfo {
     pub scene_digest: String,
     /// The scene file, as given on the command line (for messages).
     pub scene_file: String,
-    /// `independent` or `zsobol`.
+    /// The sampler's name ([`crate::render::SamplerType::name`]).
     pub sampler: String,
     /// The spp the sampler laid the samples out for (zsobol's index layout).
     pub layout_spp: u32,

@@ -16,7 +16,7 @@ use crate::camera::Camera;
 use crate::film::{Film, FilmOptions, FilmTile, TileRect};
 use crate::geometry::{UVec2, Vec2};
 use crate::integrator::{PathIntegrator, Stats};
-use crate::sampling::{Independent, Sampler, ZSobol};
+use crate::sampling::{Independent, PaddedSobol, Sampler, ZSobol};
 use crate::scene::{Scene, SceneError};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use std::path::Path;
@@ -102,6 +102,19 @@ fn render_pass(
                     // not of this pass: the index layout must not change between passes.
                     let mut sampler =
                         ZSobol::new(seed, settings.sampler_spp(), camera.width, camera.height);
+                    render_tile(
+                        scene,
+                        camera,
+                        integrator,
+                        &mut sampler,
+                        &mut tile,
+                        samples,
+                        &mut stats,
+                        &mut bad,
+                    );
+                }
+                SamplerType::PaddedSobol => {
+                    let mut sampler = PaddedSobol::new(seed, camera.width);
                     render_tile(
                         scene,
                         camera,
@@ -210,6 +223,7 @@ pub fn render_pixel(
             camera.width,
             camera.height,
         )),
+        SamplerType::PaddedSobol => Box::new(PaddedSobol::new(seed, camera.width)),
     };
     let arr = |v: SampledSpectrum| [v[0], v[1], v[2], v[3]];
     let records: Vec<SampleRecord> = (s0..s1)

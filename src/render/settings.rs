@@ -25,6 +25,9 @@ pub enum SamplerType {
     /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`,
     /// [`crate::sampling::ZSobol`]).
     ZSobol,
+    /// Shuffled Owen-scrambled Sobol' points per pixel, padded (Burley 2020,
+    /// [`crate::sampling::PaddedSobol`]).
+    PaddedSobol,
 }
 
 impl SamplerType {
@@ -33,7 +36,15 @@ impl SamplerType {
         match self {
             SamplerType::Independent => "independent",
             SamplerType::ZSobol => "zsobol",
+            SamplerType::PaddedSobol => "paddedsobol",
         }
+    }
+
+    /// The sampler of [`SamplerType::name`] `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Independent, Self::ZSobol, Self::PaddedSobol]
+            .into_iter()
+            .find(|s| s.name() == name)
     }
 
     /// Whether the samples of a pixel are independent, so that their spread estimates the
@@ -180,6 +191,7 @@ impl RenderSettings {
             sampler: match sampler.kind {
                 SamplerKind::Independent => SamplerType::Independent,
                 SamplerKind::ZSobol => SamplerType::ZSobol,
+                SamplerKind::PaddedSobol => SamplerType::PaddedSobol,
             },
             spp: sampler.sample_count,
             seed: sampler.seed,

@@ -8,15 +8,21 @@
 //! is a pure function of (seed, pixel, sample index, dimension), so images are bit-identical at
 //! any thread count and one pixel sample can be replayed. The implementations, selected by
 //! [`crate::render::SamplerType`] (`sensor.sampler.type`, or `render --sampler`):
-//! - [`Independent`] (`independent`, the default): uniform, independent numbers from a PCG32
-//!   stream per pixel sample (Mitsuba's `independent`). It ignores `start_dimension`: its
+//! - [`Independent`] (`independent`): uniform, independent numbers from a PCG32 stream per
+//!   pixel sample (Mitsuba's `independent`, and its default). It ignores `start_dimension`: its
 //!   dimensions follow one another whatever they are used for.
-//! - [`ZSobol`] (`zsobol`): Owen-scrambled Sobol' points in Morton order across pixels
-//!   (pbrt-v4's `ZSobolSampler`; [`zsobol`]): every 2D draw is a scrambled (0, 2)-sequence over
-//!   the samples of a pixel, so the film position, the light point and the BSDF direction of
-//!   each bounce are each stratified; the error is spread like blue noise across pixels at
-//!   power-of-two spp. Its samples are not independent: only the spread over seeds estimates
-//!   its error (`crate::validation::run_replicates`), not the per-pixel variance.
+//! - [`ZSobol`] (`zsobol`, a scene's default, as pbrt-v4's): Owen-scrambled Sobol' points in
+//!   Morton order across pixels (pbrt-v4's `ZSobolSampler`; [`zsobol`]): every 2D draw is a
+//!   scrambled (0, 2)-sequence over the samples of a pixel, so the film position, the light
+//!   point and the BSDF direction of each bounce are each stratified; the error is spread like
+//!   blue noise across pixels at power-of-two spp.
+//! - [`PaddedSobol`] (`paddedsobol`): the same kind of points per pixel, each pixel randomised
+//!   on its own (Burley 2020's shuffled, scrambled Sobol'; [`padded_sobol`]): no blue noise, but
+//!   a cheaper draw (one hash of (pixel, dimension) instead of a permutation of every digit of
+//!   a Morton index), for the lowest error per second.
+//!
+//! The samples of the last two are not independent: only the spread over seeds estimates their
+//! error (`crate::validation::run_replicates`), not the per-pixel variance.
 //!
 //! # How a camera sample consumes dimensions
 //! The order is fixed by [`crate::camera::Camera::sample`] and the integrator, and every
@@ -46,11 +52,15 @@
 //! long as no dimension is drawn twice — which the layout guarantees (a vertex draws at most
 //! [`dims::VERTEX`] numbers, and lanes are disjoint).
 
+pub mod padded_sobol;
+#[cfg(test)]
+mod qmc_tests;
 pub mod sobol;
 pub mod stats;
 pub mod warp;
 pub mod zsobol;
 
+pub use padded_sobol::PaddedSobol;
 pub use zsobol::ZSobol;
 
 #[cfg(test)]

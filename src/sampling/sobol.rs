@@ -204,12 +204,28 @@ pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
 /// [`Matrices::sample_bits_reversed`] gives it), so the first reversal is skipped.
 #[inline]
 pub fn owen_scramble_reversed(xr: u32, seed: u32) -> u32 {
+    owen_hash(xr, seed).reverse_bits()
+}
+
+/// [`owen_scramble_reversed`] of two values at once: one 64-bit reversal instead of two 32-bit
+/// ones (x86 has no bit-reversal instruction; each costs ~15 shifts and masks).
+#[inline]
+pub fn owen_scramble_reversed_pair(xr: u32, x_seed: u32, yr: u32, y_seed: u32) -> (u32, u32) {
+    // Reversing 64 bits reverses each half and swaps them.
+    let v = ((owen_hash(yr, y_seed) as u64) << 32) | owen_hash(xr, x_seed) as u64;
+    let r = v.reverse_bits();
+    ((r >> 32) as u32, r as u32)
+}
+
+/// The bit-reversed domain's part of the scramble (Burley 2020, listing 2, after Laine & Karras
+/// 2011): each bit flipped by a function of the seed and the bits below it.
+#[inline]
+fn owen_hash(xr: u32, seed: u32) -> u32 {
     let mut x = xr.wrapping_add(seed);
     x ^= x.wrapping_mul(0x6c50_b47c);
     x ^= x.wrapping_mul(0xb82f_1e52);
     x ^= x.wrapping_mul(0xc7af_e638);
-    x ^= x.wrapping_mul(0x8d22_f6e6);
-    x.reverse_bits()
+    x ^ x.wrapping_mul(0x8d22_f6e6)
 }
 
 /// A 32-bit binary fraction as an `f32` in [0, 1): its 24 leading bits, exactly (never 1.0).
@@ -239,6 +255,14 @@ mod tests {
                 assert_eq!(
                     owen_scramble_reversed(x.reverse_bits(), seed),
                     nested_uniform_scramble(x, seed)
+                );
+                let (y, y_seed) = (h as u32, seed ^ 0x5bd1_e995);
+                assert_eq!(
+                    owen_scramble_reversed_pair(x.reverse_bits(), seed, y, y_seed),
+                    (
+                        owen_scramble_reversed(x.reverse_bits(), seed),
+                        owen_scramble_reversed(y, y_seed)
+                    )
                 );
             }
         }

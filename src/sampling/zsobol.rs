@@ -281,8 +281,12 @@ impl Sampler for ZSobol {
         self.dimension = dim.wrapping_add(2);
         let (key, i) = self.sample_index(dim);
         let m = &sobol::MATRICES;
-        let x = sobol::owen_scramble_reversed(m.sample_bits_reversed(i, 0), key as u32);
-        let y = sobol::owen_scramble_reversed(m.sample_bits_reversed(i, 1), (key >> 32) as u32);
+        let (x, y) = sobol::owen_scramble_reversed_pair(
+            m.sample_bits_reversed(i, 0),
+            key as u32,
+            m.sample_bits_reversed(i, 1),
+            (key >> 32) as u32,
+        );
         Vec2::new(sobol::to_unit_f32(x), sobol::to_unit_f32(y))
     }
 }
@@ -290,7 +294,7 @@ impl Sampler for ZSobol {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::stats;
+    use crate::sampling::qmc_tests::*;
 
     #[test]
     fn the_24_permutations_are_distinct_bijections() {
@@ -315,37 +319,6 @@ mod tests {
         assert_eq!(morton2(65535, 65535), u32::MAX as u64);
     }
 
-    /// The points of `n` samples of `pixel` at dimension `dim`, 2D.
-    fn points(s: &mut ZSobol, pixel: UVec2, n: u32, dim: u32) -> Vec<Vec2> {
-        (0..n)
-            .map(|i| {
-                s.start_pixel_sample(pixel, i);
-                s.start_dimension(dim);
-                s.next_2d()
-            })
-            .collect()
-    }
-
-    /// One point in each elementary interval [a/2^i, (a+1)/2^i) × [b/2^j, (b+1)/2^j), i + j = m.
-    fn assert_02_net(p: &[Vec2], what: &str) {
-        let m = p.len().trailing_zeros();
-        assert_eq!(p.len(), 1 << m);
-        for i in 0..=m {
-            let j = m - i;
-            let mut seen = vec![false; 1 << m];
-            for q in p {
-                let a = (q.x * (1u32 << i) as f32) as usize;
-                let b = (q.y * (1u32 << j) as f32) as usize;
-                let cell = (a << j) | b;
-                assert!(
-                    !seen[cell],
-                    "{what}: two points in interval {i}×{j} cell ({a}, {b})"
-                );
-                seen[cell] = true;
-            }
-        }
-    }
-
     #[test]
     fn each_2d_draw_is_a_0_2_net_at_power_of_two_spp() {
         for m in [0u32, 1, 2, 3, 5, 8, 10] {
@@ -367,14 +340,7 @@ mod tests {
         for m in [1u32, 4, 7] {
             let mut s = ZSobol::new(3, 1 << m, 64, 64);
             for dim in [2u32, 5, 12] {
-                let mut seen = vec![false; 1 << m];
-                for i in 0..1 << m {
-                    s.start_pixel_sample(UVec2::new(5, 9), i);
-                    s.start_dimension(dim);
-                    let j = (s.next_1d() * (1 << m) as f32) as usize;
-                    assert!(!seen[j], "m {m} dim {dim}: stratum {j} twice");
-                    seen[j] = true;
-                }
+                assert_1d_stratified(&mut s, UVec2::new(5, 9), 1 << m, dim);
             }
         }
     }
@@ -407,89 +373,19 @@ mod tests {
         }
     }
 
-    /// χ² of counts against equal expected counts, and its p-value.
-    fn chi2_uniform(counts: &[u32]) -> f64 {
-        let n: u32 = counts.iter().sum();
-        let e = n as f64 / counts.len() as f64;
-        let x: f64 = counts.iter().map(|&c| (c as f64 - e).powi(2) / e).sum();
-        stats::chi2_sf(x, (counts.len() - 1) as f64)
-    }
-
-    /// Every dimension's marginal is uniform, and pairs of different dimensions are independent
-    /// (a 2D histogram of dimension d against d′ over many pixels and samples), at spp that are
-    /// and are not powers of two. The same test rejects a pair of equal dimensions.
     #[test]
     fn dimensions_are_uniform_and_mutually_independent() {
-        const BINS: usize = 16;
-        for spp in [16u32, 6] {
-            let mut s = ZSobol::new(5, spp, 96, 64);
-            // Draw the first 24 dimensions of every sample as the integrator would (1D and 2D
-            // mixed), keeping the scalar values in order.
-            let layout = [2u32, 1, 2, 2, 1, 2, 1, 2, 1, 2, 1, 1, 2, 2, 1];
-            let mut values: Vec<Vec<f32>> = Vec::new();
-            for y in 0..64 {
-                for x in 0..96 {
-                    for i in 0..spp {
-                        s.start_pixel_sample(UVec2::new(x, y), i);
-                        let mut v = Vec::new();
-                        for &k in &layout {
-                            if k == 1 {
-                                v.push(s.next_1d());
-                            } else {
-                                let p = s.next_2d();
-                                v.extend([p.x, p.y]);
-                            }
-                        }
-                        values.push(v);
-                    }
-                }
-            }
-            let dims = values[0].len();
-            for d in 0..dims {
-                let mut counts = vec![0u32; 64];
-                for v in &values {
-                    counts[(v[d] * 64.0) as usize] += 1;
-                }
-                let p = chi2_uniform(&counts);
-                assert!(p > 1e-4, "spp {spp} dim {d}: marginal p = {p}");
-            }
-            let joint = |a: usize, b: usize| {
-                let mut counts = vec![0u32; BINS * BINS];
-                for v in &values {
-                    let (i, j) = ((v[a] * BINS as f32) as usize, (v[b] * BINS as f32) as usize);
-                    counts[i * BINS + j] += 1;
-                }
-                chi2_uniform(&counts)
-            };
-            for a in 0..dims {
-                for b in a + 1..dims {
-                    let p = joint(a, b);
-                    assert!(p > 1e-6, "spp {spp} dims {a}, {b}: joint p = {p}");
-                }
-            }
-            // Power: a dimension against itself is as dependent as can be.
-            assert!(joint(3, 3) < 1e-6);
-        }
+        assert_uniform_and_independent(|spp| ZSobol::new(5, spp, 96, 64));
+    }
+
+    #[test]
+    fn dimensions_are_decorrelated_within_a_pixel() {
+        assert_dimensions_decorrelated_within_a_pixel(&mut ZSobol::new(2, 16, 16, 16));
     }
 
     #[test]
     fn samples_are_a_pure_function_of_pixel_index_and_dimension() {
-        let mut a = ZSobol::new(9, 64, 32, 32);
-        let mut b = ZSobol::new(9, 64, 32, 32);
-        let draw = |s: &mut ZSobol, x: u32, i: u32| {
-            s.start_pixel_sample(UVec2::new(x, 3), i);
-            s.start_dimension(40);
-            (s.next_1d(), s.next_2d())
-        };
-        let forward: Vec<_> = (0..64).map(|i| draw(&mut a, 7, i)).collect();
-        // Interleaved with other pixels, in reverse: the same numbers.
-        for i in (0..64).rev() {
-            draw(&mut b, 2, i);
-            assert_eq!(draw(&mut b, 7, i), forward[i as usize]);
-        }
-        // Another seed is another scramble.
-        let mut c = ZSobol::new(10, 64, 32, 32);
-        assert_ne!(draw(&mut c, 7, 0), forward[0]);
+        assert_pure_function(|seed| ZSobol::new(seed, 64, 32, 32));
     }
 
     #[test]

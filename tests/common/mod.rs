@@ -39,7 +39,7 @@ pub fn load_json(json: &str) -> Job {
 /// Render `job` at `spp` samples per pixel with `seed` and the `independent` sampler (its other
 /// settings as the scene states): the tests' z-tests use the film's per-pixel variance, which is
 /// the variance of the mean only for independent samples (a scene without a sampler type gets
-/// `zsobol`; tests/zsobol.rs tests that one over seeds).
+/// `zsobol`; tests/qmc_samplers.rs tests that one over seeds).
 pub fn render_spp(job: &Job, spp: u32, seed: u64) -> RenderOutput {
     let settings = RenderSettings {
         spp,

@@ -134,4 +134,6 @@ pub enum SamplerKind {
     /// Owen-scrambled Sobol' points in Morton order (pbrt-v4's `zsobol`, and its default).
     #[default]
     ZSobol,
+    /// Shuffled Owen-scrambled Sobol' points per pixel (Burley 2020; pbrt-v4's `paddedsobol`).
+    PaddedSobol,
 }

@@ -1,6 +1,6 @@
-//! The `zsobol` sampler in whole renders: unbiased (the mean over seeds agrees with the
-//! independent sampler's render, the variance of ours from the spread over seeds), bit-identical
-//! at any thread count, and less noisy than `independent` at equal spp.
+//! The samplers that stratify (`zsobol`, `paddedsobol`) in whole renders: unbiased (the mean over
+//! seeds agrees with the independent sampler's render, the variance of ours from the spread over
+//! seeds), bit-identical at any thread count, and less noisy than `independent` at equal spp.
 
 mod common;
 use common::*;
@@ -28,16 +28,18 @@ fn render_with(job: &Job, sampler: SamplerType, spp: u32, seed: u64) -> Estimate
     Estimate::from_film(&render(&job.scene, &settings, &Silent).film)
 }
 
-/// The mean of `reps` zsobol renders (seeds 1…reps) against one independent render (its variance
-/// from its samples): the block test of `compare_replicates` at α = 0.001, with the χ²/B.
-fn zsobol_against_independent(
+/// The mean of `reps` renders with `sampler` (seeds 1…reps) against one independent render (its
+/// variance from its samples): the block test of `compare_replicates` at α = 0.001, with the
+/// χ²/B.
+fn against_independent(
     job: &Job,
+    sampler: SamplerType,
     (spp, reps): (u32, u32),
     independent_spp: u32,
 ) -> neumann::compare::CompareReport {
     let independent = render_with(job, SamplerType::Independent, independent_spp, 0x1d);
     let replicates: Vec<Estimate> = (1..=reps as u64)
-        .map(|seed| render_with(job, SamplerType::ZSobol, spp, seed))
+        .map(|seed| render_with(job, sampler, spp, seed))
         .collect();
     // The block test, and the image mean within its own noise (rather than the validation's
     // fixed 0.5 %, which the noise of a small image at 128 + 512 spp can exceed): its t with
@@ -64,9 +66,8 @@ fn zsobol_against_independent(
 /// Unbiasedness: camera (film, wavelengths), NEE and BSDF draws per vertex and Russian roulette
 /// (cornell_box); the thin lens (features_lens); the shutter time (cornell_motion); the per-lane
 /// dimensions of a dispersive split (prism_dispersion). Each at 64 × 48-ish pixels: 8 seeds of
-/// 16 spp against 512 independent spp, and, for power, the same replicates 1 % brighter fail.
-#[test]
-fn zsobol_agrees_with_independent_over_seeds() {
+/// 16 spp against 512 independent spp.
+fn agrees_with_independent_over_seeds(sampler: SamplerType) {
     for (name, w, h) in [
         ("cornell_box", 64, 64),
         ("features_lens", 64, 48),
@@ -74,20 +75,30 @@ fn zsobol_agrees_with_independent_over_seeds() {
         ("prism_dispersion", 64, 40),
     ] {
         let job = at_size(name, w, h);
-        let rep = zsobol_against_independent(&job, (16, 8), 512);
-        println!("{name}:\n{rep}");
+        let rep = against_independent(&job, sampler, (16, 8), 512);
+        println!("{name}, {}:\n{rep}", sampler.name());
         assert!(
             rep.pass,
-            "{name}: zsobol disagrees with independent:\n{rep}"
+            "{name}: {} disagrees with independent:\n{rep}",
+            sampler.name()
         );
     }
 }
 
 #[test]
-fn zsobol_is_identical_at_any_thread_count() {
+fn zsobol_agrees_with_independent_over_seeds() {
+    agrees_with_independent_over_seeds(SamplerType::ZSobol);
+}
+
+#[test]
+fn paddedsobol_agrees_with_independent_over_seeds() {
+    agrees_with_independent_over_seeds(SamplerType::PaddedSobol);
+}
+
+fn identical_at_any_thread_count(sampler: SamplerType) {
     let job = load(&repo().join("scenes/seed_case1.json"));
     let settings = RenderSettings {
-        sampler: SamplerType::ZSobol,
+        sampler,
         spp: 4,
         seed: 3,
         ..job.settings.clone()
@@ -102,7 +113,8 @@ fn zsobol_is_identical_at_any_thread_count() {
     let (a, b, c) = (run(1), run(2), run(3));
     assert!(
         a == b && b == c,
-        "zsobol images differ between thread counts"
+        "{} images differ between thread counts",
+        sampler.name()
     );
     // The sampler is in use: independent gives another image, and so does another seed.
     let other = RenderSettings {
@@ -117,12 +129,22 @@ fn zsobol_is_identical_at_any_thread_count() {
     assert!(render(&job.scene, &reseeded, &Silent).film.rgb() != a);
 }
 
-/// Lower error at equal spp: on cornell_box at 16 spp the relMSE against the Mitsuba reference
-/// (mean over R, G, B and two seeds) is 0.61 of independent's (measured: 1.15e-2 against
-/// 1.90e-2, seeds 1–3 within ±3 %); the bound 0.8 leaves room for seeds, and fails a sampler
-/// that does not stratify.
 #[test]
-fn zsobol_has_lower_error_than_independent_at_equal_spp() {
+fn zsobol_is_identical_at_any_thread_count() {
+    identical_at_any_thread_count(SamplerType::ZSobol);
+}
+
+#[test]
+fn paddedsobol_is_identical_at_any_thread_count() {
+    identical_at_any_thread_count(SamplerType::PaddedSobol);
+}
+
+/// Lower error at equal spp: on cornell_box at 16 spp the relMSE against the Mitsuba reference
+/// (mean over R, G, B and two seeds) is 0.61 of independent's for zsobol (measured: 1.15e-2
+/// against 1.90e-2, seeds 1–3 within ±3 %), PADDED for paddedsobol; the bound 0.8 leaves room
+/// for seeds, and fails a sampler that does not stratify.
+#[test]
+fn stratified_samplers_have_lower_error_than_independent_at_equal_spp() {
     let (cases, _) = neumann::validation::list(&repo()).unwrap();
     let case = cases.iter().find(|c| c.name == "cornell_box").unwrap();
     let opts = CompareOptions::default();
@@ -140,13 +162,14 @@ fn zsobol_has_lower_error_than_independent_at_equal_spp() {
             .sum();
         e / 2.0
     };
-    let (independent, zsobol) = (
-        rel_mse(SamplerType::Independent),
-        rel_mse(SamplerType::ZSobol),
-    );
-    println!("relMSE at 16 spp: independent {independent:.3e}, zsobol {zsobol:.3e}");
-    assert!(
-        zsobol < 0.8 * independent,
-        "zsobol {zsobol:.3e} is not clearly below independent {independent:.3e}"
-    );
+    let independent = rel_mse(SamplerType::Independent);
+    for sampler in [SamplerType::ZSobol, SamplerType::PaddedSobol] {
+        let ours = rel_mse(sampler);
+        let name = sampler.name();
+        println!("relMSE at 16 spp: independent {independent:.3e}, {name} {ours:.3e}");
+        assert!(
+            ours < 0.8 * independent,
+            "{name} {ours:.3e} is not clearly below independent {independent:.3e}"
+        );
+    }
 }
