@@ -954,6 +954,22 @@ impl Bvh {
                             );
                         }
                     }
+                    if ANY {
+                        // Any hit ends a shadow ray: no order to keep, so the children are
+                        // pushed as they come, the last hit one visited next.
+                        let mut bits = mask;
+                        loop {
+                            let k = bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            if bits == 0 {
+                                (index, count) = (n.index[k], n.count[k]);
+                                break;
+                            }
+                            stack[sp].write((n.index[k], n.count[k], tn[k]));
+                            sp += 1;
+                        }
+                        continue;
+                    }
                     let mut c = [(0.0f32, 0u32, 0u32); WIDTH];
                     let mut m = 0;
                     let mut bits = mask;
