@@ -141,8 +141,8 @@ fn paddedsobol_is_identical_at_any_thread_count() {
 
 /// Lower error at equal spp: on cornell_box at 16 spp the relMSE against the Mitsuba reference
 /// (mean over R, G, B and two seeds) is 0.61 of independent's for zsobol (measured: 1.15e-2
-/// against 1.90e-2, seeds 1–3 within ±3 %), PADDED for paddedsobol; the bound 0.8 leaves room
-/// for seeds, and fails a sampler that does not stratify.
+/// against 1.90e-2, seeds 1–3 within ±3 %) and 0.60 for paddedsobol (1.13e-2); the bound 0.8
+/// leaves room for seeds, and fails a sampler that does not stratify.
 #[test]
 fn stratified_samplers_have_lower_error_than_independent_at_equal_spp() {
     let (cases, _) = neumann::validation::list(&repo()).unwrap();

@@ -152,15 +152,19 @@ def interp_time(points: list[tuple[float, float]], target: float) -> float | Non
     return None
 
 
-def time_to(points: list[tuple[float, float]], target: float) -> tuple[float | None, bool]:
+def time_to(points: list[tuple[float, float]], target: float) -> tuple[float | None, str]:
     """As `interp_time`; a curve that stops above `target` is extended from its last point along
     relMSE ∝ 1/seconds (an unbiased estimator above the reference's floor). Returns (seconds,
-    extrapolated)."""
+    how): how is "" for an interpolated time, "extrapolated" for the extension, and "first" when
+    the ladder's first point is already at or below `target` (its time is then an upper bound:
+    give the scene a lower first rung)."""
     t = interp_time(points, target)
+    if t is not None and min(points) == (t, min(points)[1]) and min(points)[1] <= target:
+        return t, "first"
     if t is not None or not points:
-        return t, False
+        return t, ""
     t_last, e_last = max(points)
-    return (t_last * e_last / target, True) if e_last > target else (None, False)
+    return (t_last * e_last / target, "extrapolated") if e_last > target else (None, "")
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -311,13 +315,12 @@ def main(argv=None) -> int:
         curves = summarize(rows)
         chart(a.out / f"{name}.png", name, curves, floor)
         entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {},
-                 "reused": reused}
+                 "reused": reused, "ladder": sorted({int(r["spp"]) for r in rows})}
         for k, pts in curves.items():
             tp = [(p[1], p[2]) for p in pts]
             (t2, x2), (t3, x3) = time_to(tp, 1e-2), time_to(tp, 1e-3)
             entry["times"][k] = (t2, t3)
-            if x2 or x3:
-                entry.setdefault("extrapolated", set()).add(k)
+            entry.setdefault("how", {})[k] = (x2, x3)
         summary.append(entry)
     write_readme(a.out, summary, ladder, ladder_alone, a.repeats)
     print(f"bench: wrote {a.out}")
@@ -350,14 +353,22 @@ def overview(summary: list) -> list[str]:
         ns = best_neumann(e)
         n = e["times"].get(("neumann", ns), (None, None))
         mits = {s: t for (r, s), t in e["times"].items() if r == "mitsuba"}
-        def ratio(m):
-            return " / ".join("—" if (a is None or b is None) else f"{a / b:.2f}" for a, b in zip(n, m))
+        n_how = e["how"].get(("neumann", ns), ("", ""))
+
+        def ratio(m, s):
+            # A ratio whose either time is bounded by the ladder's first rung, or extrapolated,
+            # is marked so.
+            hows = zip(n_how, e["how"].get(("mitsuba", s), ("", "")))
+            return " / ".join("—" if (a is None or b is None) else
+                              f"{a / b:.2f}" + ("*" if hn or hm else "")
+                              for (a, b), (hn, hm) in zip(zip(n, m), hows))
         timed = [(t[1] if t[1] is not None else math.inf, t[0] if t[0] is not None else math.inf, s)
                  for s, t in mits.items()]
         best = min(timed)[2] if timed and min(timed)[:2] != (math.inf, math.inf) else None
-        lines.append(f"| {e['scene']} | `{ns}` | {ratio(mits.get('independent', (None, None)))} | "
-                     f"`{best}` | {ratio(mits[best]) if best else '—'} |")
-    return lines + [""]
+        lines.append(f"| {e['scene']} | `{ns}` | {ratio(mits.get('independent', (None, None)), 'independent')} | "
+                     f"`{best}` | {ratio(mits[best], best) if best else '—'} |")
+    return lines + ["", "\\*: one of the two times is bounded by the ladder's first rung or extrapolated "
+                    "(the scene's table says which).", ""]
 
 
 def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
@@ -365,6 +376,7 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
              f"Written by `tools/bench.py` on {datetime.date.today()}, commit {git_commit()}, "
              f"on {machine()}. Ladder {ladder} spp"
              + ("" if ladder_alone == ladder else f" ({ladder_alone} for the scenes neumann renders alone)")
+             + " unless a scene's section gives its own"
              + f", {repeats} render{'' if repeats == 1 else 's'} per point, renderers "
              "interleaved point by point. neumann is timed as a whole process; Mitsuba "
              "(`llvm_ad_spectral`) in-process with its JIT excluded (timed below), launches under "
@@ -381,6 +393,8 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
     for e in summary:
         lines += [f"## {e['scene']}", "", f"![{e['scene']}]({e['scene']}.png)", "",
                   f"Reference noise floor (relMSE): {e['floor']:.2e}."]
+        if e["ladder"] not in (ladder, ladder_alone):
+            lines.append(f" Ladder {e['ladder']} spp.")
         if e["neumann_only"]:
             lines.append(" Dispersive or animated: Mitsuba cannot render it directly, neumann alone.")
         lines += ["", "| renderer | to relMSE 1e-2 | to 1e-3 | ratio 1e-2 | ratio 1e-3 |", "|---|---|---|---|---|"]
@@ -388,8 +402,11 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
         for (r, s), (t2, t3) in sorted(e["times"].items()):
             label = f"neumann `{s}`" if r == "neumann" else f"Mitsuba `{s}`"
             ratio = lambda nt, mt: "—" if (nt is None or mt is None or r == "neumann") else f"{nt / mt:.2f}"
-            x = " (extrapolated ∝ 1/t)" if (r, s) in e.get("extrapolated", ()) else ""
-            lines.append(f"| {label}{x} | {fmt(t2)} | {fmt(t3)} | {ratio(n[0], t2)} | {ratio(n[1], t3)} |")
+            how = e["how"][(r, s)]
+            mark = lambda t, h: fmt(t) + {"": "", "extrapolated": " (extrapolated ∝ 1/t)",
+                                           "first": " (≤: the first rung)"}[h]
+            lines.append(f"| {label} | {mark(t2, how[0])} | {mark(t3, how[1])} | {ratio(n[0], t2)} | "
+                         f"{ratio(n[1], t3)} |")
         if e["jit"]:
             lines += ["", "Mitsuba load + JIT (first render, excluded): " +
                       ", ".join(f"{s} {t:.2f} s" for s, t in e["jit"].items()) + "."]
