@@ -62,53 +62,39 @@ fn a_one_percent_brighter_render_fails() {
     assert!(!o.report.pass, "a ×1.01 render passed:\n{}", o.report);
 }
 
-/// The `zsobol` sampler against Mitsuba: its samples are correlated, so instead of one render's
-/// per-pixel variances the test takes 8 renders with different seeds (32 spp each) and the
-/// variance from their spread (`validation::run_replicates`); cornell_box and metals pass, and
-/// the same replicates 1 % brighter fail.
-#[test]
-fn zsobol_agrees_with_mitsuba_over_seeds() {
+/// A correlated sampler against Mitsuba: instead of one render's per-pixel variances, 8 renders
+/// with different seeds (32 spp each) and the variance from their spread
+/// (`validation::run_replicates`), on the scenes `names`; the same replicates 1 % brighter fail
+/// on the first.
+fn agrees_with_mitsuba_over_seeds(sampler: SamplerType, names: &[&str]) {
     let (all, _) = cases::list(&common::repo()).unwrap();
-    for name in ["cornell_box", "metals"] {
-        let case = all.iter().find(|c| c.name == name).expect("reference");
-        let reps = cases::render_replicates(case, SamplerType::ZSobol, 32, 8).unwrap();
+    for (k, name) in names.iter().enumerate() {
+        let case = all.iter().find(|c| c.name == *name).expect("reference");
+        let reps = cases::render_replicates(case, sampler, 32, 8).unwrap();
         let o = cases::compare_replicates(&reps, 1.0).unwrap();
         println!("{}", cases::summary_table(std::slice::from_ref(&o)));
+        let s = sampler.name();
         assert!(
             o.report.pass,
-            "{name}: zsobol disagrees with Mitsuba:\n{}",
+            "{name}: {s} disagrees with Mitsuba:\n{}",
             o.report
         );
-        if name == "cornell_box" {
+        if k == 0 {
             let o = cases::compare_replicates(&reps, 1.01).unwrap();
-            assert!(!o.report.pass, "a ×1.01 zsobol mean passed:\n{}", o.report);
+            assert!(!o.report.pass, "a ×1.01 {s} mean passed:\n{}", o.report);
         }
     }
 }
 
-/// The `paddedsobol` sampler against Mitsuba, as zsobol above (8 seeds × 32 spp): metals
-/// (conductors, the light BVH over an environment and small lights) and seed_case1 (a point
-/// light, glass), where the bench runs it; the replicates 1 % brighter fail on metals.
+/// zsobol on cornell_box and metals.
+#[test]
+fn zsobol_agrees_with_mitsuba_over_seeds() {
+    agrees_with_mitsuba_over_seeds(SamplerType::ZSobol, &["cornell_box", "metals"]);
+}
+
+/// paddedsobol on metals (conductors, the light BVH over an environment and small lights) and
+/// seed_case1 (a point light, glass).
 #[test]
 fn paddedsobol_agrees_with_mitsuba_over_seeds() {
-    let (all, _) = cases::list(&common::repo()).unwrap();
-    for name in ["metals", "seed_case1"] {
-        let case = all.iter().find(|c| c.name == name).expect("reference");
-        let reps = cases::render_replicates(case, SamplerType::PaddedSobol, 32, 8).unwrap();
-        let o = cases::compare_replicates(&reps, 1.0).unwrap();
-        println!("{}", cases::summary_table(std::slice::from_ref(&o)));
-        assert!(
-            o.report.pass,
-            "{name}: paddedsobol disagrees with Mitsuba:\n{}",
-            o.report
-        );
-        if name == "metals" {
-            let o = cases::compare_replicates(&reps, 1.01).unwrap();
-            assert!(
-                !o.report.pass,
-                "a ×1.01 paddedsobol mean passed:\n{}",
-                o.report
-            );
-        }
-    }
+    agrees_with_mitsuba_over_seeds(SamplerType::PaddedSobol, &["metals", "seed_case1"]);
 }

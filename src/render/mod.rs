@@ -83,49 +83,32 @@ fn render_pass(
             let mut bad = Vec::new();
             let (seed, integrator) = (settings.sample_seed(), &settings.integrator);
             let samples = (s0, s1);
+            // One monomorphised tile loop per sampler type (no dynamic dispatch per draw).
+            macro_rules! tile_with {
+                ($sampler:expr) => {
+                    render_tile(
+                        scene,
+                        camera,
+                        integrator,
+                        &mut $sampler,
+                        &mut tile,
+                        samples,
+                        &mut stats,
+                        &mut bad,
+                    )
+                };
+            }
             match settings.sampler {
-                SamplerType::Independent => {
-                    let mut sampler = Independent::new(seed, camera.width);
-                    render_tile(
-                        scene,
-                        camera,
-                        integrator,
-                        &mut sampler,
-                        &mut tile,
-                        samples,
-                        &mut stats,
-                        &mut bad,
-                    );
-                }
-                SamplerType::ZSobol => {
-                    // The spp of the whole render (u32::MAX when a time budget leaves it open),
-                    // not of this pass: the index layout must not change between passes.
-                    let mut sampler =
-                        ZSobol::new(seed, settings.sampler_spp(), camera.width, camera.height);
-                    render_tile(
-                        scene,
-                        camera,
-                        integrator,
-                        &mut sampler,
-                        &mut tile,
-                        samples,
-                        &mut stats,
-                        &mut bad,
-                    );
-                }
-                SamplerType::PaddedSobol => {
-                    let mut sampler = PaddedSobol::new(seed, camera.width);
-                    render_tile(
-                        scene,
-                        camera,
-                        integrator,
-                        &mut sampler,
-                        &mut tile,
-                        samples,
-                        &mut stats,
-                        &mut bad,
-                    );
-                }
+                SamplerType::Independent => tile_with!(Independent::new(seed, camera.width)),
+                // The spp of the whole render (u32::MAX when a time budget leaves it open), not
+                // of this pass: the index layout must not change between passes.
+                SamplerType::ZSobol => tile_with!(ZSobol::new(
+                    seed,
+                    settings.sampler_spp(),
+                    camera.width,
+                    camera.height
+                )),
+                SamplerType::PaddedSobol => tile_with!(PaddedSobol::new(seed, camera.width)),
             }
             if stop_requested() {
                 return None;
