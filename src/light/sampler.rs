@@ -140,6 +140,8 @@ struct Importance {
     sin_theta_o: f32,
     cos_theta_e: f32,
     two_sided: bool,
+    /// A point that emits in every direction (radius 0, θo = π): [`Importance::eval_point`].
+    point: bool,
 }
 
 impl Importance {
@@ -159,11 +161,47 @@ impl Importance {
             sin_theta_o: safe_sqrt(1.0 - lb.cos_theta_o * lb.cos_theta_o),
             cos_theta_e: lb.cos_theta_e,
             two_sided: lb.two_sided,
+            point: r == 0.0 && lb.cos_theta_o == -1.0 && lb.cos_theta_e < 1.0,
         }
     }
 
     #[inline]
     fn eval(&self, p: Vec3, n: Vec3) -> f32 {
+        if self.point {
+            self.eval_point(p, n)
+        } else {
+            self.eval_general(p, n)
+        }
+    }
+
+    /// [`Importance::eval_general`] of an isotropic point, bit for bit, without its angle
+    /// arithmetic: with a zero radius the cone to the light is a line (cos θb = 1, sin θb = 0,
+    /// or cos θb = 0 at the point itself, where n is not used), and with θo = π every cone
+    /// difference clamps to 0, so θ' = 0 and the importance is φ / d² times |cos θi|, the
+    /// products by exact 1s and 0s of the general form dropped (seed_case1/2's point light:
+    /// four square roots and two divisions fewer per evaluation).
+    #[inline]
+    fn eval_point(&self, p: Vec3, n: Vec3) -> f32 {
+        let d = p - self.center;
+        let d2 = d
+            .length_squared()
+            .max(self.half_diagonal2)
+            .max(f32::MIN_POSITIVE);
+        let mut importance = self.phi / d2;
+        if n != Vec3::ZERO {
+            let wi = d.normalize_or_zero();
+            if wi != Vec3::ZERO {
+                importance *= wi.dot(n).abs().min(1.0);
+            }
+        }
+        if importance.is_nan() {
+            return 0.0;
+        }
+        importance.clamp(0.0, f32::MAX)
+    }
+
+    #[inline]
+    fn eval_general(&self, p: Vec3, n: Vec3) -> f32 {
         let d = p - self.center;
         let d2 = d
             .length_squared()
@@ -857,6 +895,39 @@ mod tests {
         // tangent plane and light nothing.
         assert!((s.pmf(p, Vec3::X, 0) / s.pmf(p, Vec3::X, 1) - 16.0).abs() < 1e-3);
         assert_eq!(s.pmf(p, Vec3::Y, 0) + s.pmf(p, Vec3::Y, 1), 0.0);
+    }
+
+    /// The point-light shortcut gives the general formula's bits: at random points and normals
+    /// over several scales, at the light itself and with no surface normal.
+    #[test]
+    fn point_importance_is_the_general_one_exactly() {
+        let mut rng = Rng::from_u64(31);
+        for scale in [1e-4f32, 1.0, 1e4] {
+            for _ in 0..20_000 {
+                let c = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * scale;
+                let phi = 0.01 + 100.0 * rng.next_1d();
+                let imp = Importance::new(&LightBounds::isotropic(Aabb::from_point(c), phi));
+                assert!(imp.point);
+                let (p, n) = random_point(&mut rng);
+                let n = if rng.next_1d() < 0.1 { Vec3::ZERO } else { n };
+                let p = if rng.next_1d() < 0.05 {
+                    c
+                } else {
+                    c + p * scale
+                };
+                let (fast, general) = (imp.eval_point(p, n), imp.eval_general(p, n));
+                assert_eq!(
+                    fast.to_bits(),
+                    general.to_bits(),
+                    "{c} {p} {n}: {fast} {general}"
+                );
+            }
+        }
+        // Boxes with a size, and cones narrower than the sphere, take the general path.
+        let b = Aabb::from_point(Vec3::ZERO).union(Aabb::from_point(Vec3::ONE));
+        assert!(!Importance::new(&LightBounds::isotropic(b, 1.0)).point);
+        let cone = quad(Vec3::ZERO, 0.0, Vec3::Z, 1.0);
+        assert!(!Importance::new(&cone).point);
     }
 
     /// One light: probability 1 without looking at the shading point (NaN would poison any
