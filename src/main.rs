@@ -5,7 +5,7 @@ mod app;
 use app::SamplerArg;
 use app::frames::{FramePattern, FrameRange};
 use clap::{Parser, Subcommand, ValueEnum};
-use neumann::film::{ExrOptions, FrameInfo, OutputColor, RenderInfo};
+use neumann::film::{ExrCompression, ExrOptions, FrameInfo, OutputColor, RenderInfo};
 use neumann::render::{Progress, RenderOutput, RenderSettings, SamplerType, Silent, render};
 use neumann::scene;
 use std::path::{Path, PathBuf};
@@ -72,6 +72,10 @@ struct RenderArgs {
     /// Colour channels of the EXR.
     #[arg(long, value_enum, default_value = "rgb")]
     channels: Channels,
+    /// Pixel compression of the EXR, all lossless: none (float32 renders barely compress: ZIP
+    /// saved 2–7 % for 12–25 ms per 256² image), zip (OpenEXR's default) or piz.
+    #[arg(long, value_enum, default_value = "none")]
+    exr_compression: ExrCompression,
     /// Add N equal spectral bands over 360–830 nm as extra channels (OpenEXR spectral layout).
     #[arg(long, value_name = "N", default_value_t = 0)]
     spectral_bands: u32,
@@ -1118,6 +1122,7 @@ fn exr_options(a: &RenderArgs) -> ExrOptions {
         spectral: a.spectral_bands > 0,
         variance: a.variance,
         metadata: Vec::new(),
+        compression: a.exr_compression,
     }
 }
 

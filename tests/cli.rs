@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use neumann::film::Image;
+use neumann::film::{ExrCompression, Image};
 use std::process::Command;
 
 const SCENE: &str = r#"{
@@ -45,6 +45,33 @@ fn exr_records_the_render() {
     );
     assert!(img.meta("neumann.version").is_some());
     assert!(img.rgb().is_some());
+}
+
+#[test]
+fn exr_compression_is_chosen_and_lossless() {
+    let dir = scratch("compression");
+    std::fs::write(dir.join("s.json"), SCENE).unwrap();
+    run(&dir, &["render", "s.json", "-q", "-o", "none.exr"]);
+    let plain = Image::read_exr(dir.join("none.exr")).unwrap();
+    assert_eq!(plain.compression, ExrCompression::None);
+    for (flag, want) in [("zip", ExrCompression::Zip), ("piz", ExrCompression::Piz)] {
+        let out = format!("{flag}.exr");
+        run(
+            &dir,
+            &[
+                "render",
+                "s.json",
+                "-q",
+                "-o",
+                &out,
+                "--exr-compression",
+                flag,
+            ],
+        );
+        let img = Image::read_exr(dir.join(&out)).unwrap();
+        assert_eq!(img.compression, want);
+        assert_eq!(img.channels, plain.channels, "{flag}");
+    }
 }
 
 #[test]

@@ -17,7 +17,8 @@
 use super::outputs::{Named, check};
 use crate::Failure;
 use neumann::film::{
-    ExrOptions, Film, FilmOptions, MetaValue, RenderInfo, SampleRange, StateHeader, StateInfo,
+    ExrCompression, ExrOptions, Film, FilmOptions, MetaValue, RenderInfo, SampleRange, StateHeader,
+    StateInfo,
 };
 use std::path::PathBuf;
 
@@ -35,6 +36,9 @@ pub struct MergeArgs {
     /// Also write an sRGB PNG preview.
     #[arg(long, value_name = "OUT.png")]
     pub preview: Option<PathBuf>,
+    /// Pixel compression of the EXR (as `render --exr-compression`).
+    #[arg(long, value_enum, default_value = "none")]
+    pub exr_compression: ExrCompression,
     /// Exposure multiplier for the PNG preview.
     #[arg(long, default_value_t = 1.0)]
     pub exposure: f32,
@@ -184,8 +188,11 @@ fn check_and_merge(
         film.write_png(p, a.exposure).map_err(&write_failed)?;
     }
     if let Some(p) = &a.output {
-        film.write_exr(p, &exr_options(&info, &coverage, film.options()))
-            .map_err(&write_failed)?;
+        film.write_exr(
+            p,
+            &exr_options(&info, &coverage, film.options(), a.exr_compression),
+        )
+        .map_err(&write_failed)?;
     }
     let written: Vec<String> = [&a.output, &a.state, &a.preview]
         .into_iter()
@@ -219,7 +226,12 @@ fn check_and_merge(
 
 /// The EXR of a merged state: the channels its render asked for, and its header attributes
 /// (spp: the fewest samples any covered pixel holds; every seed; the summed render time).
-fn exr_options(info: &StateInfo, coverage: &Coverage, options: &FilmOptions) -> ExrOptions {
+fn exr_options(
+    info: &StateInfo,
+    coverage: &Coverage,
+    options: &FilmOptions,
+    compression: ExrCompression,
+) -> ExrOptions {
     let mut seeds: Vec<u64> = info.ranges.iter().map(|r| r.seed).collect();
     seeds.dedup();
     let render = RenderInfo {
@@ -247,6 +259,7 @@ fn exr_options(info: &StateInfo, coverage: &Coverage, options: &FilmOptions) -> 
         spectral: options.spectral_bands > 0,
         variance: info.variance,
         metadata,
+        compression,
     }
 }
 

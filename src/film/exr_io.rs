@@ -1,7 +1,7 @@
 //! EXR reading and writing through the `exr` crate.
 //!
-//! **Writing**: every channel as float32, ZIP (16 scanlines) compression — lossless and read by
-//! every OpenEXR implementation; header attributes from [`Image::metadata`] (text, int, float,
+//! **Writing**: every channel as float32, uncompressed by default or ZIP (16 scanlines) or PIZ
+//! ([`ExrCompression`]) — each lossless and read by every OpenEXR implementation; header attributes from [`Image::metadata`] (text, int, float,
 //! double); atomic replacement of the target (see `atomic`).
 //!
 //! **Reading**: float32, float16 (Mitsuba's `film.write` default) or uint channels of the first
@@ -20,7 +20,7 @@
 //! radiance (per nm), as pbrt-v4's are.
 
 use super::atomic::write_atomic;
-use super::{FilmError, Image, MetaValue};
+use super::{ExrCompression, FilmError, Image, MetaValue};
 use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Layer, LayerAttributes,
     ReadChannels, ReadLayers, SmallVec, Text, WritableImage,
@@ -226,7 +226,14 @@ pub(crate) fn write_image(path: &Path, img: &Image) -> Result<(), FilmError> {
     let layer = Layer::new(
         (w, h),
         attrs,
-        Encoding::SMALL_LOSSLESS,
+        match img.compression {
+            ExrCompression::None => Encoding::UNCOMPRESSED,
+            ExrCompression::Zip => Encoding::SMALL_LOSSLESS,
+            ExrCompression::Piz => Encoding {
+                compression: exr::prelude::Compression::PIZ,
+                ..Encoding::SMALL_LOSSLESS
+            },
+        },
         AnyChannels::sort(channels),
     );
     let image = exr::prelude::Image::from_layer(layer);
@@ -260,6 +267,12 @@ pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, FilmError> {
         .first()
         .ok_or_else(|| err("the file has no layers".into()))?;
     let mut img = Image::new(layer.size.width(), layer.size.height());
+    // The file's compression where it is one this writer offers (written back the same way).
+    img.compression = match layer.encoding.compression {
+        exr::prelude::Compression::ZIP16 => ExrCompression::Zip,
+        exr::prelude::Compression::PIZ => ExrCompression::Piz,
+        _ => ExrCompression::None,
+    };
     for ch in &layer.channel_data.list {
         if ch.sampling != exr::prelude::Vec2(1, 1) {
             return Err(err(format!("channel `{}` is subsampled", ch.name)));

@@ -85,6 +85,24 @@ pub struct Image {
     pub channels: Vec<(String, Vec<f32>)>,
     /// Header attributes other than the structural ones (channels, windows, compression).
     pub metadata: Vec<(String, MetaValue)>,
+    /// How [`Image::write_exr`] compresses the pixels.
+    pub compression: ExrCompression,
+}
+
+/// The pixel compression of a written EXR. All are lossless and part of the OpenEXR standard.
+///
+/// `None` is the default: on float32 renders ZIP saved 2–7 % of the file (a 4-spp 320×240
+/// render: 886 KB instead of 904 KB; cornell_box at 256 spp, 256²: 716 KB instead of 772 KB) for
+/// 12–25 ms of compression per 256² image on 2 cores, against 0.2 ms uncompressed — Monte Carlo
+/// noise in the low mantissa bits leaves deflate little to find; PIZ was slower still.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExrCompression {
+    #[default]
+    None,
+    /// Deflate over blocks of 16 scanlines (`ZIP_COMPRESSION`, OpenEXR's own default).
+    Zip,
+    /// Wavelet and Huffman coding (`PIZ_COMPRESSION`, Mitsuba's choice).
+    Piz,
 }
 
 impl Image {
@@ -218,6 +236,7 @@ impl Image {
             height,
             channels: Vec::with_capacity(self.channels.len()),
             metadata: self.metadata.clone(),
+            compression: self.compression,
         };
         for (name, data) in &self.channels {
             // Rows first (width), then columns (height), in f64.

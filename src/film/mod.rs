@@ -75,7 +75,7 @@ pub use exr_io::{
     spectral_channel_name,
 };
 pub use filter::Filter;
-pub use image::{Image, MetaValue};
+pub use image::{ExrCompression, Image, MetaValue};
 pub use state::{Fnv64, STATE_FORMAT, SampleRange, StateHeader, StateInfo};
 
 use crate::spectrum::{LAMBDA_MAX, LAMBDA_MIN, N_LAMBDA, SampledSpectrum, SampledWavelengths};
@@ -160,6 +160,7 @@ pub struct ExrOptions {
     pub variance: bool,
     /// Extra header attributes, e.g. from [`RenderInfo::metadata`].
     pub metadata: Vec<(String, MetaValue)>,
+    pub compression: ExrCompression,
 }
 
 /// What a render records in its EXR header (keys `neumann.*`).
@@ -826,6 +827,7 @@ impl Film {
     /// The developed image with the channels and header attributes an EXR of it would have.
     pub fn to_image(&self, opts: &ExrOptions) -> Image {
         let mut img = Image::new(self.width as usize, self.height as usize);
+        img.compression = opts.compression;
         let names = opts.color.channel_names();
         for (name, data) in names.iter().zip(self.color(opts.color)) {
             img.push_channel(*name, data);

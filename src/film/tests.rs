@@ -467,9 +467,31 @@ fn exr_round_trip_keeps_channels_and_metadata() {
         spectral: true,
         variance: true,
         metadata,
+        compression: ExrCompression::None,
     };
     let path = dir.join("out.exr");
-    f.write_exr(&path, &opts).unwrap();
+    // Every compression is lossless: the same bits back, and the file says which it used.
+    for c in [
+        ExrCompression::Zip,
+        ExrCompression::Piz,
+        ExrCompression::None,
+    ] {
+        let opts = ExrOptions {
+            compression: c,
+            ..opts.clone()
+        };
+        f.write_exr(&path, &opts).unwrap();
+        let img = read_exr(&path).unwrap();
+        assert_eq!(img.compression, c);
+        for (name, data) in &f.to_image(&opts).channels {
+            let got = img.channel(name).unwrap();
+            let same = got
+                .iter()
+                .zip(data)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same && got.len() == data.len(), "{c:?} {name}");
+        }
+    }
     let img = read_exr(&path).unwrap();
     let expect = f.to_image(&opts);
     assert_eq!((img.width, img.height), (13, 6));
