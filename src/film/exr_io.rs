@@ -1,8 +1,9 @@
 //! EXR reading and writing through the `exr` crate.
 //!
 //! **Writing**: every channel as float32, uncompressed by default or ZIP (16 scanlines) or PIZ
-//! ([`ExrCompression`]) — each lossless and read by every OpenEXR implementation; header attributes from [`Image::metadata`] (text, int, float,
-//! double); atomic replacement of the target (see `atomic`).
+//! ([`ExrCompression`]) — each lossless and read by every OpenEXR implementation; header
+//! attributes from [`Image::metadata`] (text, int, float, double); atomic replacement of the
+//! target (see `atomic`).
 //!
 //! **Reading**: float32, float16 (Mitsuba's `film.write` default) or uint channels of the first
 //! layer, any compression the crate supports (Mitsuba's `Bitmap.write` uses PIZ), converted to
