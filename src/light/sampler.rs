@@ -182,11 +182,7 @@ impl Importance {
     /// four square roots and two divisions fewer per evaluation).
     #[inline]
     fn eval_point(&self, p: Vec3, n: Vec3) -> f32 {
-        let d = p - self.center;
-        let d2 = d
-            .length_squared()
-            .max(self.half_diagonal2)
-            .max(f32::MIN_POSITIVE);
+        let (d, d2) = self.offset(p);
         let mut importance = self.phi / d2;
         if n != Vec3::ZERO {
             let wi = d.normalize_or_zero();
@@ -200,13 +196,20 @@ impl Importance {
         importance.clamp(0.0, f32::MAX)
     }
 
-    #[inline]
-    fn eval_general(&self, p: Vec3, n: Vec3) -> f32 {
+    /// `p` relative to the centre, and its squared length floored at `half_diagonal2`.
+    #[inline(always)]
+    fn offset(&self, p: Vec3) -> (Vec3, f32) {
         let d = p - self.center;
         let d2 = d
             .length_squared()
             .max(self.half_diagonal2)
             .max(f32::MIN_POSITIVE);
+        (d, d2)
+    }
+
+    #[inline]
+    fn eval_general(&self, p: Vec3, n: Vec3) -> f32 {
+        let (d, d2) = self.offset(p);
         let wi = d.normalize_or_zero();
         let mut cos_w = if wi == Vec3::ZERO {
             1.0
