@@ -56,18 +56,16 @@ fn exr_compression_is_chosen_and_lossless() {
     assert_eq!(plain.compression, ExrCompression::None);
     for (flag, want) in [("zip", ExrCompression::Zip), ("piz", ExrCompression::Piz)] {
         let out = format!("{flag}.exr");
-        run(
-            &dir,
-            &[
-                "render",
-                "s.json",
-                "-q",
-                "-o",
-                &out,
-                "--exr-compression",
-                flag,
-            ],
-        );
+        let args = [
+            "render",
+            "s.json",
+            "-q",
+            "-o",
+            &out,
+            "--exr-compression",
+            flag,
+        ];
+        run(&dir, &args);
         let img = Image::read_exr(dir.join(&out)).unwrap();
         assert_eq!(img.compression, want);
         assert_eq!(img.channels, plain.channels, "{flag}");
