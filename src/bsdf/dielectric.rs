@@ -48,7 +48,9 @@ impl Dielectric {
 
 impl Bxdf for Dielectric {
     fn flags(&self) -> BsdfFlags {
-        BsdfFlags::DELTA.dispersive_if(self.is_dispersive())
+        BsdfFlags::DELTA
+            .two_lobes()
+            .dispersive_if(self.is_dispersive())
     }
 
     /// Delta lobes only: zero for any given pair of directions.

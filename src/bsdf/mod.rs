@@ -86,24 +86,44 @@ pub struct BsdfFlags {
     pub delta: bool,
     /// Its IOR depends on wavelength: the secondary wavelengths must be terminated first.
     pub dispersive: bool,
+    /// [`Bxdf::sample`] reads `u1` (it chooses between lobes). When false its result does not
+    /// depend on `u1`, and the integrator skips drawing it.
+    pub samples_lobe: bool,
+    /// [`Bxdf::sample`] reads `u2` (its lobe spreads over directions); false when every lobe is
+    /// a delta.
+    pub samples_direction: bool,
 }
 
 impl BsdfFlags {
+    /// One lobe that spreads over directions.
     pub const SMOOTH: Self = Self {
         smooth: true,
         delta: false,
         dispersive: false,
+        samples_lobe: false,
+        samples_direction: true,
     };
+    /// One delta lobe.
     pub const DELTA: Self = Self {
         smooth: false,
         delta: true,
         dispersive: false,
+        samples_lobe: false,
+        samples_direction: false,
     };
 
     /// These flags, dispersive when `d`.
     pub const fn dispersive_if(self, d: bool) -> Self {
         Self {
             dispersive: d,
+            ..self
+        }
+    }
+
+    /// These flags with a choice between two lobes (reflection and transmission).
+    pub const fn two_lobes(self) -> Self {
+        Self {
+            samples_lobe: true,
             ..self
         }
     }

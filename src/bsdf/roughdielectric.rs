@@ -163,7 +163,9 @@ impl RoughDielectric {
 
 impl Bxdf for RoughDielectric {
     fn flags(&self) -> BsdfFlags {
-        BsdfFlags::SMOOTH.dispersive_if(self.is_dispersive())
+        BsdfFlags::SMOOTH
+            .two_lobes()
+            .dispersive_if(self.is_dispersive())
     }
 
     fn eval(&self, wl: &SampledWavelengths, uv: Vec2, wi: Vec3, wo: Vec3) -> SampledSpectrum {

@@ -190,24 +190,68 @@ fn flags_per_variant() {
         MicrofacetDistribution::default(),
         MicrofacetDistribution::Beckmann
     );
+    // (BSDF, smooth, dispersive, samples_lobe, samples_direction)
     let cases = [
-        (diffuse(), true, false),
-        (conductor, false, false),
-        (rough_conductor, true, false),
-        (Bsdf::Dielectric(glass(Ior::Constant(1.5))), false, false),
-        (Bsdf::Dielectric(glass(bk7)), false, true),
+        (diffuse(), true, false, false, true),
+        (conductor, false, false, false, false),
+        (rough_conductor, true, false, false, true),
+        (
+            Bsdf::Dielectric(glass(Ior::Constant(1.5))),
+            false,
+            false,
+            true,
+            false,
+        ),
+        (Bsdf::Dielectric(glass(bk7)), false, true, true, false),
         (
             Bsdf::RoughDielectric(rough_glass(Ior::Constant(1.5))),
             true,
             false,
+            true,
+            true,
         ),
-        (Bsdf::RoughDielectric(rough_glass(bk7)), true, true),
+        (
+            Bsdf::RoughDielectric(rough_glass(bk7)),
+            true,
+            true,
+            true,
+            true,
+        ),
     ];
     let wl = SampledWavelengths::fixed([550.0; 4]);
     let wi = Vec3::new(0.3, 0.2, 0.933).normalize();
-    for (b, smooth, dispersive) in cases {
+    for (b, smooth, dispersive, lobe, direction) in cases {
         assert_eq!(b.has_smooth(), smooth, "{b:?}");
         assert_eq!(b.is_dispersive(), dispersive, "{b:?}");
+        assert_eq!(b.flags().samples_lobe, lobe, "{b:?}");
+        assert_eq!(b.flags().samples_direction, direction, "{b:?}");
+        // The two flags say what `sample` reads, so the integrator may leave the other numbers
+        // undrawn: a number it does not read never changes the sample, one it reads does.
+        let us = [0.01f32, 0.3, 0.5, 0.97];
+        for wi in incident_directions(true) {
+            let at = |u1: f32, u2: Vec2| b.sample(&wl, Vec2::ZERO, wi, u1, u2);
+            let by_u1: Vec<_> = us.iter().map(|&u1| at(u1, Vec2::new(0.3, 0.7))).collect();
+            let by_u2: Vec<_> = us.iter().map(|&u| at(0.5, Vec2::new(u, 1.0 - u))).collect();
+            let varies = |v: &[Option<BsdfSample>]| v.iter().any(|x| *x != v[0]);
+            if !lobe {
+                assert!(!varies(&by_u1), "{b:?} reads u1 at wi = {wi}");
+            }
+            if !direction {
+                assert!(!varies(&by_u2), "{b:?} reads u2 at wi = {wi}");
+            }
+            if direction && wi.z > 0.0 {
+                assert!(varies(&by_u2), "{b:?} ignores u2 at wi = {wi}");
+            }
+        }
+        if lobe {
+            // Grazing incidence, where both lobes have weight.
+            let wi = incident_directions(false)[2];
+            let picks: Vec<_> = us
+                .iter()
+                .map(|&u1| b.sample(&wl, Vec2::ZERO, wi, u1, Vec2::new(0.3, 0.7)))
+                .collect();
+            assert!(picks.iter().any(|x| *x != picks[0]), "{b:?} ignores u1");
+        }
         // Delta BSDFs: delta samples and zero eval/pdf; the others the opposite.
         let s = b
             .sample(&wl, Vec2::ZERO, wi, 0.5, Vec2::new(0.3, 0.7))

@@ -20,7 +20,7 @@
 
 use super::{Stats, Strategy, mis_power};
 use crate::bsdf::Bxdf;
-use crate::geometry::{Frame, Ray, Vec3};
+use crate::geometry::{Frame, Ray, Vec2, Vec3};
 use crate::light::Emitter;
 use crate::sampling::{Sampler, dims};
 use crate::scene::Scene;
@@ -211,10 +211,24 @@ impl PathIntegrator {
             // Next-event estimation.
             let depth = st.depth;
             if use_nee && bsdf.has_smooth() {
+                // A number no estimator reads (the choice of the only light, the point on a delta
+                // light) is skipped, not drawn: the draws after it are unchanged.
                 sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Nee));
-                let u_light = sampler.next_1d();
-                let u = sampler.next_2d();
-                if let Some((li, pmf)) = scene.light_sampler.sample(its.p, its.ns, u_light)
+                let u_light = if scene.light_sampler.samples_choice() {
+                    sampler.next_1d()
+                } else {
+                    sampler.skip_1d();
+                    0.0
+                };
+                let chosen = scene.light_sampler.sample(its.p, its.ns, u_light);
+                let u = match chosen {
+                    Some((li, _)) if !scene.lights[li].is_delta() => sampler.next_2d(),
+                    _ => {
+                        sampler.skip_2d();
+                        Vec2::ZERO
+                    }
+                };
+                if let Some((li, pmf)) = chosen
                     && let Some(ls) =
                         scene.lights[li].sample_li(&scene.aggregate, its.p, st.ray.time, wl, u)
                 {
@@ -248,8 +262,19 @@ impl PathIntegrator {
 
             // Continue the path by sampling the BSDF.
             sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Bsdf));
-            let u1 = sampler.next_1d();
-            let u2 = sampler.next_2d();
+            let flags = bsdf.flags();
+            let u1 = if flags.samples_lobe {
+                sampler.next_1d()
+            } else {
+                sampler.skip_1d();
+                0.5
+            };
+            let u2 = if flags.samples_direction {
+                sampler.next_2d()
+            } else {
+                sampler.skip_2d();
+                Vec2::splat(0.5)
+            };
             let Some(bs) = bsdf.sample(wl, its.uv, wi, u1, u2) else {
                 break;
             };

@@ -47,7 +47,8 @@ pub trait Emitter {
         false
     }
 
-    /// Sample incident illumination at `ref_p` at `time`.
+    /// Sample incident illumination at `ref_p` at `time`. A delta emitter has one direction
+    /// and ignores `u` (the integrator leaves it undrawn).
     fn sample_li(
         &self,
         aggregate: &Aggregate,

@@ -328,6 +328,12 @@ impl LightSampler {
         matches!(self.inner, Inner::Empty)
     }
 
+    /// [`LightSampler::sample`] reads its number `u`: there is a choice (two lights or more).
+    #[inline]
+    pub fn samples_choice(&self) -> bool {
+        matches!(self.inner, Inner::Table(_) | Inner::Bvh(_))
+    }
+
     /// Pick a light for the shading point `p` with normal `n` (`Vec3::ZERO` if none):
     /// (index, probability). Lights with zero probability there are never returned.
     #[inline]

@@ -84,6 +84,17 @@ pub trait Sampler: Send {
     fn start_dimension(&mut self, dim: u32) {
         let _ = dim;
     }
+    /// Consume the dimension [`Sampler::next_1d`] would, without computing its number (for a
+    /// draw the estimator would not read): every later draw is what it would have been.
+    #[inline]
+    fn skip_1d(&mut self) {
+        self.next_1d();
+    }
+    /// Consume the two dimensions [`Sampler::next_2d`] would, as [`Sampler::skip_1d`].
+    #[inline]
+    fn skip_2d(&mut self) {
+        self.next_2d();
+    }
 }
 
 /// Where each purpose's draws start in a camera sample (see the module doc): the camera's
@@ -180,6 +191,12 @@ impl Rng {
         let y = self.next_1d();
         Vec2::new(x, y)
     }
+
+    /// Advance the stream past `n` numbers (PCG's state step alone, its output unused).
+    #[inline]
+    pub fn skip(&mut self, n: u64) {
+        self.pcg.advance(n);
+    }
 }
 
 /// Independent uniform samples (Mitsuba's `independent`): a fresh [`Rng`] stream per pixel
@@ -218,6 +235,16 @@ impl Sampler for Independent {
     fn next_2d(&mut self) -> Vec2 {
         self.rng.next_2d()
     }
+
+    #[inline]
+    fn skip_1d(&mut self) {
+        self.rng.skip(1);
+    }
+
+    #[inline]
+    fn skip_2d(&mut self) {
+        self.rng.skip(2);
+    }
 }
 
 #[cfg(test)]
@@ -250,5 +277,68 @@ mod tests {
         assert_eq!(*used.keys().last().unwrap(), n - 1);
         assert_eq!(dims::LENS + 2, dims::TIME);
         assert_eq!(dims::TIME + 1, dims::CAMERA);
+    }
+
+    #[test]
+    fn a_skipped_draw_leaves_every_later_draw_unchanged() {
+        use super::{Independent, PaddedSobol, Sampler, ZSobol};
+        use glam::{UVec2, Vec2};
+        // A camera sample's draws (1D or 2D, some at a new dimension of the layout), drawn in
+        // full and then with every other one skipped: the draws kept must be bit for bit the
+        // same, for each sampler, in several pixels and samples.
+        let script: [(u32, Option<u32>); 9] = [
+            (2, None),
+            (1, None),
+            (1, Some(6)),
+            (2, None),
+            (1, Some(9)),
+            (2, None),
+            (1, None),
+            (2, Some(13)),
+            (1, None),
+        ];
+        let run = |s: &mut dyn Sampler, pixel: UVec2, index: u32, skip: bool| -> Vec<Vec2> {
+            s.start_pixel_sample(pixel, index);
+            let mut out = Vec::new();
+            for (k, &(n, dim)) in script.iter().enumerate() {
+                if let Some(d) = dim {
+                    s.start_dimension(d);
+                }
+                if skip && k % 2 == 1 {
+                    if n == 1 {
+                        s.skip_1d()
+                    } else {
+                        s.skip_2d()
+                    }
+                    continue;
+                }
+                out.push(if n == 1 {
+                    Vec2::new(s.next_1d(), -1.0)
+                } else {
+                    s.next_2d()
+                });
+            }
+            out
+        };
+        let mut samplers: Vec<Box<dyn Sampler>> = vec![
+            Box::new(Independent::new(3, 40)),
+            Box::new(PaddedSobol::new(3, 40)),
+            Box::new(ZSobol::new(3, 16, 40, 30)),
+        ];
+        for s in samplers.iter_mut() {
+            for (pixel, index) in [
+                (UVec2::new(0, 0), 0),
+                (UVec2::new(7, 21), 5),
+                (UVec2::new(39, 29), 15),
+            ] {
+                let full = run(s.as_mut(), pixel, index, false);
+                let kept: Vec<Vec2> = full.iter().step_by(2).copied().collect();
+                assert_eq!(
+                    run(s.as_mut(), pixel, index, true),
+                    kept,
+                    "{pixel} #{index}"
+                );
+            }
+        }
     }
 }

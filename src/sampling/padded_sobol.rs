@@ -90,6 +90,16 @@ impl Sampler for PaddedSobol {
     }
 
     #[inline]
+    fn skip_1d(&mut self) {
+        self.dimension = self.dimension.wrapping_add(1);
+    }
+
+    #[inline]
+    fn skip_2d(&mut self) {
+        self.dimension = self.dimension.wrapping_add(2);
+    }
+
+    #[inline]
     fn next_1d(&mut self) -> f32 {
         let dim = self.dimension;
         self.dimension = dim.wrapping_add(1);
