@@ -85,7 +85,17 @@ impl Spectrum {
             // Tabulated (a conductor's η and k: 2 tables looked up 4 times at every vertex on
             // it, in its NEE evaluation and again when it is sampled): memoised per thread.
             Spectrum::Piecewise(p) => SampledSpectrum(p.eval4(wl.lambda.0)),
-            _ => SampledSpectrum::from_fn(|i| self.eval_one(wl.lambda[i])),
+            // Planck's law (an exp in f64 per lane), evaluated at every light sample of a
+            // blackbody emitter at the path's fixed wavelengths: memoised per thread too, keyed
+            // by its two parameters.
+            Spectrum::Blackbody { temperature, scale } => {
+                let key = (temperature.to_bits() as u64) << 32 | scale.to_bits() as u64;
+                SampledSpectrum(memo::lookup(memo::BLACKBODY, key, wl.lambda.0, || {
+                    glam::Vec4::from_array(wl.lambda.0.to_array().map(|l| self.eval_one(l)))
+                }))
+            }
+            // The D65 table at 4 lanes at once (the same values as `eval_one`).
+            Spectrum::D65 { scale } => SampledSpectrum(cie::d65_norm4(wl.lambda.0) * *scale),
         }
     }
 
@@ -129,28 +139,36 @@ impl PartialEq for PiecewiseLinear {
     }
 }
 
-/// The values tabulated spectra last took on this thread, at which four wavelengths: a path's
-/// wavelengths stay the same from vertex to vertex, and a BSDF evaluates its tables at a vertex
-/// both for next-event estimation and for sampling, so most lookups repeat the previous one.
-/// Direct-mapped by table id; an entry is used only for the same id and equal wavelengths (NaN
-/// never matches; -0 and +0 compare equal and give the same value), so values are the computed
-/// ones bit for bit.
+/// The values tabulated spectra and blackbodies last took on this thread, at which four
+/// wavelengths: a path's wavelengths stay the same from vertex to vertex, a BSDF evaluates its
+/// tables at a vertex both for next-event estimation and for sampling, and a blackbody light is
+/// evaluated at each of its light samples, so most lookups repeat an earlier one.
+/// Direct-mapped by key (a table's id, a blackbody's two parameters); an entry is used only for
+/// the same kind and key and equal wavelengths (NaN never matches; -0 and +0 compare equal and
+/// give the same value), so values are the computed ones bit for bit.
 mod memo {
     use glam::Vec4;
     use std::cell::Cell;
 
     pub const SLOTS: usize = 8;
 
+    /// What a key names: a [`super::PiecewiseLinear`] by its id, or a blackbody by its
+    /// temperature and scale (bits).
+    pub const TABLE: u32 = 1;
+    pub const BLACKBODY: u32 = 2;
+
     #[derive(Clone, Copy)]
     pub struct Entry {
-        /// 0: empty (ids start at 1).
-        pub id: u64,
+        /// 0: empty.
+        pub kind: u32,
+        pub key: u64,
         pub lambda: Vec4,
         pub value: Vec4,
     }
 
     const EMPTY: Entry = Entry {
-        id: 0,
+        kind: 0,
+        key: 0,
         lambda: Vec4::ZERO,
         value: Vec4::ZERO,
     };
@@ -160,6 +178,26 @@ mod memo {
     }
 
     pub static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+    /// The memoised value of spectrum (`kind`, `key`) at `lambda`, or `compute()`'s, stored.
+    #[inline]
+    pub fn lookup(kind: u32, key: u64, lambda: Vec4, compute: impl FnOnce() -> Vec4) -> Vec4 {
+        MEMO.with(|m| {
+            let slot = &m[(key ^ key >> 32) as usize & (SLOTS - 1)];
+            let e = slot.get();
+            if e.kind == kind && e.key == key && e.lambda.cmpeq(lambda).all() {
+                return e.value;
+            }
+            let value = compute();
+            slot.set(Entry {
+                kind,
+                key,
+                lambda,
+                value,
+            });
+            value
+        })
+    }
 }
 
 impl PiecewiseLinear {
@@ -190,20 +228,63 @@ impl PiecewiseLinear {
     /// [`Self::eval`] at four wavelengths, through the thread's memo (see [`memo`]).
     #[inline]
     pub fn eval4(&self, lambda: glam::Vec4) -> glam::Vec4 {
-        memo::MEMO.with(|m| {
-            let slot = &m[self.id as usize & (memo::SLOTS - 1)];
-            let e = slot.get();
-            if e.id == self.id && e.lambda.cmpeq(lambda).all() {
-                return e.value;
-            }
-            let value = glam::Vec4::from_array(lambda.to_array().map(|l| self.eval(l)));
-            slot.set(memo::Entry {
-                id: self.id,
-                lambda,
-                value,
-            });
-            value
-        })
+        memo::lookup(memo::TABLE, self.id, lambda, || self.eval4_direct(lambda))
+    }
+
+    /// [`Self::eval`] at four wavelengths without the memo: each lane's segment found as `eval`
+    /// finds it, the grid cells and the interpolation of the four lanes in one pass each (the
+    /// same operations, so the same values bit for bit).
+    #[inline]
+    fn eval4_direct(&self, lambda: glam::Vec4) -> glam::Vec4 {
+        use glam::Vec4;
+        let n = self.lambda.len();
+        let (lo, hi) = (self.lambda[0], self.lambda[n - 1]);
+        let inside = lambda.cmpge(Vec4::splat(lo)) & lambda.cmple(Vec4::splat(hi));
+        // Cells clamped in f32 (`max` first: a NaN, of an infinite span or a NaN λ, becomes
+        // cell 0); any cell is only a first guess of the segment.
+        let last = Vec4::splat((self.grid.len() - 1) as f32);
+        let cell = ((lambda - Vec4::splat(lo)) * self.grid_scale)
+            .max(Vec4::ZERO)
+            .min(last);
+        let mut i = [0usize; 4];
+        for k in 0..4 {
+            i[k] = self.segment_from(self.grid[cell[k] as usize] as usize, lambda[k]);
+        }
+        // Outside lanes interpolate some segment harmlessly and are zeroed at the end.
+        let at = |v: &[f32], d: usize| Vec4::from_array(i.map(|i| v[i - d]));
+        let (l0, l1) = (at(&self.lambda, 1), at(&self.lambda, 0));
+        let t = (lambda - l0) / (l1 - l0);
+        let v = at(&self.values, 1) * (Vec4::ONE - t) + at(&self.values, 0) * t;
+        Vec4::select(inside, v, Vec4::ZERO)
+    }
+
+    /// The index `i` ∈ [1, n − 1] of the segment `[lambda[i-1], lambda[i]]` that [`Self::eval`]
+    /// interpolates at `l`: the first node above `l`, clamped (the last segment for the last
+    /// node; 1 below the first node or for NaN, which `eval` does not interpolate).
+    #[inline(always)]
+    fn segment(&self, l: f32) -> usize {
+        // A NaN cell (an infinite span) casts to 0.
+        let cell = (((l - self.lambda[0]) * self.grid_scale) as usize).min(self.grid.len() - 1);
+        self.segment_from(self.grid[cell] as usize, l)
+    }
+
+    /// [`Self::segment`] from the guess `i` (a grid cell's), stepped until it is exactly that,
+    /// whatever the rounding of the cell.
+    #[inline(always)]
+    fn segment_from(&self, mut i: usize, l: f32) -> usize {
+        let lambda = self.lambda.as_slice();
+        // `get` is the loop's bound and the index check at once (i − 1 wraps to None at 0).
+        while let Some(&x) = lambda.get(i.wrapping_sub(1))
+            && x > l
+        {
+            i -= 1;
+        }
+        while let Some(&x) = lambda.get(i)
+            && x <= l
+        {
+            i += 1;
+        }
+        i.clamp(1, lambda.len() - 1)
     }
 
     pub fn lambda(&self) -> &[f32] {
@@ -219,17 +300,7 @@ impl PiecewiseLinear {
         if !(l >= self.lambda[0] && l <= self.lambda[n - 1]) {
             return 0.0;
         }
-        // Index of the first node > l, so that lambda[i-1] <= l < lambda[i]: from the grid
-        // cell's guess, stepped until it is exactly that (whatever the rounding of the cell).
-        let cell = (((l - self.lambda[0]) * self.grid_scale) as usize).min(self.grid.len() - 1);
-        let mut i = self.grid[cell] as usize;
-        while i > 0 && self.lambda[i - 1] > l {
-            i -= 1;
-        }
-        while i < n && self.lambda[i] <= l {
-            i += 1;
-        }
-        let i = i.clamp(1, n - 1);
+        let i = self.segment(l);
         let (l0, l1) = (self.lambda[i - 1], self.lambda[i]);
         let t = (l - l0) / (l1 - l0);
         self.values[i - 1] * (1.0 - t) + self.values[i] * t
@@ -275,7 +346,7 @@ mod tests {
             probes.extend(lambda.iter().map(|&l| l.next_up()));
             probes.extend(lambda.iter().map(|&l| l.next_down()));
             probes.extend((0..10_000).map(|_| lo + (hi - lo) * rng.next_1d()));
-            for l in probes {
+            for &l in &probes {
                 let n = lambda.len();
                 let expect = if !(l >= lo && l <= hi) {
                     0.0
@@ -285,6 +356,14 @@ mod tests {
                     values[i - 1] * (1.0 - t) + values[i] * t
                 };
                 assert_eq!(p.eval(l).to_bits(), expect.to_bits(), "λ = {l}");
+            }
+            // The 4-lane path, memo aside, on the same probes and on the values no table holds.
+            probes.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e30]);
+            for q in probes.chunks_exact(4) {
+                let got = p.eval4_direct(Vec4::from_slice(q));
+                for (k, &l) in q.iter().enumerate() {
+                    assert_eq!(got[k].to_bits(), p.eval(l).to_bits(), "λ = {l}");
+                }
             }
         }
     }
@@ -318,6 +397,40 @@ mod tests {
             let got = p.eval4(lambda);
             for i in 0..4 {
                 assert_eq!(got[i].to_bits(), p.eval(lambda[i]).to_bits(), "step {step}");
+            }
+        }
+    }
+
+    #[test]
+    fn memoised_blackbodies_and_tables_are_eval_one_whatever_the_order() {
+        // Blackbodies that share a temperature or a scale (their keys differ in half their
+        // bits), more of them than memo slots, and tables whose ids could equal a blackbody's
+        // key bits, looked up in a random order at changing wavelengths.
+        let mut rng = crate::sampling::Rng::from_u64(5);
+        let mut spectra: Vec<Spectrum> = Vec::new();
+        for t in [2700.0f32, 5500.0, 6500.0, 12000.0] {
+            for scale in [1.0f32, 0.5, 1.2e-13] {
+                spectra.push(Spectrum::Blackbody {
+                    temperature: t,
+                    scale,
+                });
+            }
+        }
+        for k in 0..6 {
+            let lambda = vec![360.0, 500.0 + k as f32, 830.0];
+            let values = vec![0.1 * k as f32, 0.7, 0.2];
+            spectra.push(Spectrum::Piecewise(PiecewiseLinear::new(lambda, values)));
+        }
+        let mut wl = SampledWavelengths::sample_visible(0.3);
+        for step in 0..20_000 {
+            if rng.next_1d() < 0.3 {
+                wl = SampledWavelengths::sample_visible(rng.next_1d());
+            }
+            let s = &spectra[(rng.next_1d() * spectra.len() as f32) as usize % spectra.len()];
+            let v = s.eval(&wl);
+            for i in 0..4 {
+                let expect = s.eval_one(wl.lambda[i]);
+                assert_eq!(v[i].to_bits(), expect.to_bits(), "step {step}: {s:?}");
             }
         }
     }
