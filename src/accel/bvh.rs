@@ -12,7 +12,7 @@
 //! collapses do) and flattened depth-first into [`WideNode`] records of `32·WIDTH` bytes: the
 //! child boxes as SoA lanes `b[side][axis][child]` (side 0 the lower corner, 1 the upper), and each child's
 //! `(index, count)`: `count == 0` → `index` is the child's own node; otherwise the child is a
-//! leaf of `count & !MIXED` primitives starting at `index` in the leaf-ordered primitive
+//! leaf of `count & !(MIXED | SPHERES)` primitives starting at `index` in the leaf-ordered primitive
 //! arrays. Unused slots hold an inverted (empty) box that no ray hits. Boxes are tested four at
 //! a time with SSE (glam `Vec4`). Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
 //! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats); a leaf
@@ -20,8 +20,10 @@
 //! free lanes, any other leaf starts a packet. A triangle leaf is tested 4 triangles at a time,
 //! lanes outside the leaf masked
 //! ([`TriRay::prefilter4`], the scalar watertight test's own arithmetic lane by lane, so the
-//! hits are bit-identical to testing one triangle at a time, in the same order). ids live in a
-//! side array read once per ray, prefetched at each hit.
+//! hits are bit-identical to testing one triangle at a time, in the same order); a leaf of
+//! spheres only ([`SPHERES`]) likewise 4 spheres at a time ([`Sphere::roots4`], each root then
+//! chosen in slot order), any other leaf with spheres or disks one primitive at a time. ids
+//! live in a side array read once per ray, prefetched at each hit.
 //!
 //! Packets against one triangle at a time (interleaved A/B of whole renders, paths/s):
 //! torus_knot 1.079 (95 % 1.057–1.100), cornell_box 1.010 (0.991–1.030). Leaves average about
@@ -164,6 +166,8 @@ const LANES: usize = 4;
 
 /// Leaf flag in a child's `count`: the leaf holds a sphere or disk (slow path reads `kinds`).
 const MIXED: u32 = 1 << 31;
+/// Leaf flag beside [`MIXED`]: every primitive of the leaf is a sphere, tested 4 at a time.
+const SPHERES: u32 = 1 << 30;
 
 /// The closest hit during traversal: where on the ray, barycentrics, and the primitive's
 /// position in the BVH's own (leaf-ordered) arrays.
@@ -483,7 +487,10 @@ fn flatten(
             st.leaves += 1;
             st.max_leaf_size = st.max_leaf_size.max(*count);
             let range = *first as usize..(*first + *count) as usize;
-            let mixed = kinds[range].iter().any(|&k| k as u32 != KIND_TRIANGLE);
+            let mixed = kinds[range.clone()]
+                .iter()
+                .any(|&k| k as u32 != KIND_TRIANGLE);
+            let spheres = kinds[range].iter().all(|&k| k as u32 == KIND_SPHERE);
             // A leaf of at most LANES primitives shares the current packet if it fits in its
             // free lanes; any other leaf starts a packet. Traversal masks the lanes outside the
             // leaf, so sharing changes no hit, only the padding (leaves average ~2 primitives
@@ -498,7 +505,12 @@ fn flatten(
             out.slots = start + n;
             assert!(out.slots < 1 << 32, "more than 2³² BVH slots");
             out.leaves.push((*first, *count, start as u32));
-            (start as u32, *count | if mixed { MIXED } else { 0 })
+            let flags = match (mixed, spheres) {
+                (true, true) => MIXED | SPHERES,
+                (true, false) => MIXED,
+                _ => 0,
+            };
+            (start as u32, *count | flags)
         }
         Node::Inner { kids } => {
             st.interior_nodes += 1;
@@ -995,7 +1007,7 @@ impl Bvh {
                 }
             } else {
                 let first = index as usize;
-                let n = (count & !MIXED) as usize;
+                let n = (count & !(MIXED | SPHERES)) as usize;
                 // Each hit in slot order, as a scalar loop over the slots would find them.
                 macro_rules! accept {
                     ($slot:expr, $h:expr) => {
@@ -1041,6 +1053,26 @@ impl Bvh {
                                 r.tri.finish4(&quad, k, closest, g)
                             };
                             accept!(base + LANES * q + k, h);
+                        }
+                    }
+                } else if count & SPHERES != 0 {
+                    // Spheres, 4 at a time (the roots of `Sphere::intersect`, lane by lane),
+                    // each root then chosen in slot order against the current closest hit, as
+                    // the scalar loop would.
+                    let o = first % LANES;
+                    let base = first - o;
+                    for q in 0..(o + n).div_ceil(LANES) {
+                        let pk = &packets[base / LANES + q];
+                        let lo = o.saturating_sub(LANES * q);
+                        let hi = (o + n - LANES * q).min(LANES);
+                        let valid = ((1 << hi) - 1) & !((1 << lo) - 1);
+                        let (meets, t0, t1) = Sphere::roots4(pk.p[0], pk.p[1][0], r.o, r.d);
+                        let mut lanes = meets & valid;
+                        while lanes != 0 {
+                            let k = lanes.trailing_zeros() as usize;
+                            lanes &= lanes - 1;
+                            let h = Sphere::nearest_root(t0[k], t1[k], closest);
+                            accept!(base + LANES * q + k, h.map(|t| (t, 0.0, 0.0)));
                         }
                     }
                 } else {

@@ -114,6 +114,59 @@ fn bvh_matches_brute_force_on_random_scenes() {
 }
 
 #[test]
+fn bvh_matches_brute_force_on_sphere_clusters() {
+    // Leaves of spheres only (tested 4 at a time): clusters of small spheres, concentric
+    // shells and a sphere inside another, with a few triangles and disks in other leaves;
+    // rays from anywhere, including from sphere surfaces.
+    let mut rng = Rng::from_u64(21);
+    let v3 = |rng: &mut Rng, s: f32| {
+        Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * (2.0 * s) - Vec3::splat(s)
+    };
+    let mut shapes = random_scene(7, 20);
+    let mut centres = Vec::new();
+    for _ in 0..12 {
+        let cluster = v3(&mut rng, 1.0);
+        for _ in 0..10 {
+            let c = cluster + v3(&mut rng, 0.15);
+            let r = 0.01 + 0.05 * rng.next_1d();
+            shapes.push(Shape::sphere(c, r, false).unwrap());
+            centres.push((c, r));
+        }
+    }
+    for k in 1..4 {
+        shapes.push(Shape::sphere(Vec3::new(0.3, -0.2, 0.1), 0.1 * k as f32, k == 2).unwrap());
+    }
+    let geo = Aggregate::new(shapes.clone());
+    let mut hits = 0;
+    for i in 0..20_000 {
+        let (o, d) = if i % 4 == 0 {
+            let (c, r) = centres[i / 4 % centres.len()];
+            let n = warp::square_to_uniform_sphere(rng.next_2d());
+            (c + n * r, warp::square_to_uniform_sphere(rng.next_2d()))
+        } else {
+            random_ray(&mut rng)
+        };
+        let t_max = [f32::INFINITY, 0.7, 0.05][i % 3];
+        let want = brute_force(&shapes, o, d, t_max);
+        let got = geo.intersect(&Ray::new(o, d), t_max);
+        match (want, got) {
+            (None, None) => {}
+            (Some((t, s, p)), Some(it)) => {
+                hits += 1;
+                assert_eq!((it.shape, it.prim, it.t), (s, p, t), "ray {o} {d}");
+            }
+            (w, g) => panic!("ray {o} {d}: brute force {w:?}, bvh {g:?}"),
+        }
+        assert_eq!(
+            geo.occluded(&Ray::new(o, d), t_max),
+            want.is_some(),
+            "ray {o} {d}"
+        );
+    }
+    assert!(hits > 5_000, "{hits}");
+}
+
+#[test]
 fn a_non_finite_ray_hits_nothing() {
     // Overflowed camera or transform arithmetic gives such rays: no hit, no panic, in the
     // static BVH and through the moving instances' path alike.

@@ -14,7 +14,7 @@ use super::{
 };
 use crate::geometry::{Aabb, Frame, RAY_EPSILON, Ray, surface_epsilon};
 use crate::sampling::warp;
-use glam::{Mat3, Vec2, Vec3};
+use glam::{Mat3, Vec2, Vec3, Vec4};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// A sphere in world space; normals point outward unless `flip_normals`.
@@ -81,6 +81,13 @@ impl Sphere {
         if t0 > t1 {
             std::mem::swap(&mut t0, &mut t1);
         }
+        Self::nearest_root(t0, t1, t_max)
+    }
+
+    /// The root [`Sphere::intersect`] returns of the ordered roots `t0 ≤ t1`: the nearer one in
+    /// `(0, t_max)`.
+    #[inline(always)]
+    pub fn nearest_root(t0: f32, t1: f32, t_max: f32) -> Option<f32> {
         if t0 > 0.0 && t0 < t_max {
             Some(t0)
         } else if t1 > 0.0 && t1 < t_max {
@@ -88,6 +95,39 @@ impl Sphere {
         } else {
             None
         }
+    }
+
+    /// [`Sphere::intersect`] for four spheres at once (lane k: centre `(cx, cy, cz)[k]`, radius
+    /// `r[k]`), before the choice of a root: the lanes whose line meets the sphere, and their
+    /// ordered roots `t0 ≤ t1`. The same f32 operations in the same order, so lane by lane the
+    /// values `intersect` computes; [`Sphere::nearest_root`] then gives its result.
+    #[inline(always)]
+    pub fn roots4(c: [Vec4; 3], r: Vec4, o: Vec3, d: Vec3) -> (u32, Vec4, Vec4) {
+        let splat = Vec4::splat;
+        let (fx, fy, fz) = (splat(o.x) - c[0], splat(o.y) - c[1], splat(o.z) - c[2]);
+        let (dx, dy, dz) = (splat(d.x), splat(d.y), splat(d.z));
+        // glam's Vec3 dot: (x·x' + y·y') + z·z'.
+        let a = splat(d.dot(d));
+        let b = -((fx * dx + fy * dy) + fz * dz);
+        let ba = b / a;
+        let (lx, ly, lz) = (fx + ba * dx, fy + ba * dy, fz + ba * dz);
+        let len = ((lx * lx + ly * ly) + lz * lz).sqrt();
+        let disc = (r - len) * (r + len);
+        // `!(disc is NaN || disc < 0)`.
+        let meets = disc.cmpge(Vec4::ZERO).bitmask();
+        let cc = ((fx * fx + fy * fy) + fz * fz) - r * r;
+        let q = b + (a * disc).sqrt().copysign(b);
+        let through = q.cmpeq(Vec4::ZERO);
+        let centre = -(disc / a).sqrt();
+        let t0 = Vec4::select(through, centre, cc / q);
+        let t1 = Vec4::select(through, -centre, q / a);
+        // `if t0 > t1 { swap }`.
+        let swap = t0.cmpgt(t1);
+        (
+            meets,
+            Vec4::select(swap, t1, t0),
+            Vec4::select(swap, t0, t1),
+        )
     }
 
     /// Surface data at the hit `o + t d` (Mitsuba: re-projected onto the sphere).

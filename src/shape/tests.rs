@@ -203,6 +203,73 @@ fn four_lane_triangle_test_equals_the_scalar_test_lane_by_lane() {
 }
 
 #[test]
+fn four_lane_sphere_roots_equal_the_scalar_test_lane_by_lane() {
+    // Random rays against packets of 4 spheres: rays from outside, inside and on the surface
+    // (a bounce's offset origin), through the centre (q = 0), tangent, missing, unnormalised
+    // directions, tiny and huge radii; at every t_max the root `nearest_root` picks from
+    // `roots4` must be `intersect`'s, bit for bit.
+    let mut rng = Rng::from_u64(12);
+    let v3 = |rng: &mut Rng, s: f32| {
+        Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * (2.0 * s) - Vec3::splat(s)
+    };
+    let (mut hits, mut misses) = (0, 0);
+    for case in 0..20_000 {
+        let spheres: Vec<(Vec3, f32)> = (0..4)
+            .map(|k| {
+                let r = [1.0, 0.3, 1e-3, 50.0][(case + k) % 4] * (0.5 + rng.next_1d());
+                (v3(&mut rng, 2.0), r)
+            })
+            .collect();
+        let (c0, r0) = spheres[case % 4];
+        let (o, d) = match case % 6 {
+            // On the first sphere's surface, leaving it or entering it.
+            0 => {
+                let n = warp::square_to_uniform_sphere(rng.next_2d());
+                (c0 + n * r0, v3(&mut rng, 1.0))
+            }
+            // Through the first sphere's centre, from its centre.
+            1 => (c0, v3(&mut rng, 1.0)),
+            // Aimed at the first sphere's centre from afar.
+            2 => {
+                let o = v3(&mut rng, 10.0);
+                (o, (c0 - o) * (0.1 + rng.next_1d()))
+            }
+            _ => (v3(&mut rng, 3.0), v3(&mut rng, 1.0)),
+        };
+        if d.length_squared() == 0.0 {
+            continue;
+        }
+        let c = [0, 1, 2].map(|a| Vec4::from_array([0, 1, 2, 3].map(|k| spheres[k].0[a])));
+        let r = Vec4::from_array([0, 1, 2, 3].map(|k| spheres[k].1));
+        let (meets, t0, t1) = Sphere::roots4(c, r, o, d);
+        for t_max in [f32::INFINITY, 2.0, 0.5, 1e-4] {
+            for (k, &(ck, rk)) in spheres.iter().enumerate() {
+                let scalar = Sphere::intersect(ck, rk, o, d, t_max);
+                let four = if meets & (1 << k) != 0 {
+                    Sphere::nearest_root(t0[k], t1[k], t_max)
+                } else {
+                    None
+                };
+                assert_eq!(
+                    four.map(f32::to_bits),
+                    scalar.map(f32::to_bits),
+                    "case {case} lane {k}: centre {ck} r {rk} o {o} d {d} t_max {t_max}"
+                );
+                if scalar.is_some() {
+                    hits += 1
+                } else {
+                    misses += 1
+                }
+            }
+        }
+    }
+    assert!(
+        hits > 20_000 && misses > 20_000,
+        "{hits} hits, {misses} misses"
+    );
+}
+
+#[test]
 fn triangle_watertight_hits_edges_and_grazing() {
     let (p0, p1, p2) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
     let r = TriRay::new(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z);
