@@ -21,7 +21,7 @@
 //! lanes outside the leaf masked
 //! ([`TriRay::prefilter4`], the scalar watertight test's own arithmetic lane by lane, so the
 //! hits are bit-identical to testing one triangle at a time, in the same order); a leaf of
-//! spheres only ([`SPHERES`]) likewise 4 spheres at a time ([`Sphere::roots4`], each root then
+//! spheres only (flag `SPHERES`) likewise 4 spheres at a time ([`Sphere::roots4`], each root then
 //! chosen in slot order), any other leaf with spheres or disks one primitive at a time. ids
 //! live in a side array read once per ray, prefetched at each hit.
 //!
