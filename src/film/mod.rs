@@ -438,6 +438,17 @@ pub struct Film {
     nonfinite: u64,
 }
 
+/// `n` zeros, written rather than left to the allocator's zeroed pages. `vec![0.0; n]` maps
+/// fresh pages to the kernel's shared zero page on the first read, so the first `+=` of a
+/// splat faults twice, the second time copying the page and flushing the TLB of every other
+/// thread's core (an IPI per page); writing the zeros first faults each page once, with no
+/// copy and no flush (seed_case2 at 1 spp: the kernel took 31 % of the run's CPU time).
+fn zeroed(n: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(n);
+    v.resize(n, 0.0);
+    v
+}
+
 /// A rectangle of the film, with a margin of the filter radius, filled by one thread.
 #[derive(Clone, Debug)]
 pub struct FilmTile {
@@ -497,7 +508,7 @@ impl Film {
             window,
             options,
             splat,
-            data: vec![0.0; n * splat.stride],
+            data: zeroed(n * splat.stride),
             samples: 0,
             nonfinite: 0,
         }
@@ -616,7 +627,7 @@ impl Film {
             bh,
             window: w,
             splat: self.splat,
-            data: vec![0.0; bw as usize * bh as usize * self.splat.stride],
+            data: zeroed(bw as usize * bh as usize * self.splat.stride),
             samples: 0,
             nonfinite: 0,
         }
