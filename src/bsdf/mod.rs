@@ -60,6 +60,7 @@ pub use roughconductor::RoughConductor;
 pub use roughdielectric::RoughDielectric;
 
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
 /// Result of [`Bsdf::sample`].
@@ -234,6 +235,19 @@ impl Bsdf {
     #[inline]
     pub fn is_dispersive(&self) -> bool {
         self.flags().dispersive
+    }
+
+    /// A parameter is a texture, so evaluating the BSDF reads the hit's `uv` (otherwise the
+    /// shapes it is on need not compute it: [`crate::shape::Shape::without_uv`]).
+    pub fn reads_uv(&self) -> bool {
+        let t = |t: &Texture| t.as_spectrum().is_none();
+        match self {
+            Bsdf::Diffuse(b) => t(&b.reflectance),
+            Bsdf::Conductor(b) => t(&b.specular_reflectance),
+            Bsdf::RoughConductor(b) => t(&b.specular_reflectance),
+            Bsdf::Dielectric(b) => t(&b.specular_reflectance) || t(&b.specular_transmittance),
+            Bsdf::RoughDielectric(b) => t(&b.specular_reflectance) || t(&b.specular_transmittance),
+        }
     }
 }
 

@@ -269,6 +269,38 @@ fn flags_per_variant() {
 }
 
 #[test]
+fn a_bsdf_reads_uv_exactly_when_a_parameter_is_a_texture() {
+    use crate::texture::Checkerboard;
+    let checker = || -> Texture {
+        Checkerboard {
+            color0: Spectrum::Constant(0.2),
+            color1: Spectrum::Constant(0.8),
+            to_uv: glam::Affine2::IDENTITY,
+        }
+        .into()
+    };
+    let plain = || -> Texture { Spectrum::Constant(0.5).into() };
+    let glass = |r: Texture, t: Texture| {
+        Bsdf::Dielectric(Dielectric {
+            int_ior: Ior::Constant(1.5),
+            ext_ior: Ior::Constant(1.0),
+            specular_reflectance: r,
+            specular_transmittance: t,
+        })
+    };
+    assert!(!diffuse().reads_uv());
+    assert!(
+        Bsdf::Diffuse(Diffuse {
+            reflectance: checker()
+        })
+        .reads_uv()
+    );
+    assert!(!glass(plain(), plain()).reads_uv());
+    assert!(glass(plain(), checker()).reads_uv());
+    assert!(glass(checker(), plain()).reads_uv());
+}
+
+#[test]
 #[ignore]
 fn bench_samples() {
     let wl = SampledWavelengths::fixed([450.0, 550.0, 650.0, 750.0]);

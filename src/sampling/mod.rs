@@ -40,6 +40,11 @@
 //!    sub-path takes its vertices' dimensions from its own lane `k + 1` of the layout (the
 //!    unsplit path is lane 0), so the sub-paths never share a number.
 //!
+//! A number that nothing would read — the choice of the only light, the point on a delta light,
+//! the lobe of a one-lobe BSDF, the direction of a delta one — is skipped rather than drawn
+//! ([`Sampler::skip_1d`], [`Sampler::skip_2d`]): its dimensions are consumed all the same, so
+//! every later draw is what it was.
+//!
 //! Draws are conditional (a vertex without NEE draws 3 or 4 numbers, one with it 6 or 7), so for
 //! [`Independent`] the same dimension index can serve different purposes in different paths;
 //! that is harmless for independent numbers, and its stream — every image rendered with it — is

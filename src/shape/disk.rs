@@ -108,24 +108,38 @@ impl DiskFrame {
         }
     }
 
-    fn uv_dpdu(&self, local: Vec2) -> (Vec2, Vec3) {
+    /// Polar `uv = (r, φ/2π)` (zero unless `want_uv`) and `∂p/∂u` at the local point `local`.
+    fn uv_dpdu(&self, local: Vec2, want_uv: bool) -> (Vec2, Vec3) {
         let r = local.length();
         let inv_r = if r > 0.0 { 1.0 / r } else { 0.0 };
-        let mut v = local.y.atan2(local.x) * (0.5 * FRAC_1_PI);
-        if v < 0.0 {
-            v += 1.0;
-        }
+        let uv = if want_uv {
+            let mut v = local.y.atan2(local.x) * (0.5 * FRAC_1_PI);
+            if v < 0.0 {
+                v += 1.0;
+            }
+            Vec2::new(r, v)
+        } else {
+            Vec2::ZERO
+        };
         let (cos_phi, sin_phi) = (local.x * inv_r, local.y * inv_r);
         let dpdu = (self.s * cos_phi + self.t * sin_phi) * self.radius;
-        (Vec2::new(r, v), dpdu)
+        (uv, dpdu)
     }
 
-    pub(crate) fn interaction(&self, flip: bool, o: Vec3, d: Vec3, t: f32) -> SurfaceInteraction {
+    /// Surface data at the hit `o + t d`; `uv` zero unless `want_uv`.
+    pub(crate) fn interaction(
+        &self,
+        flip: bool,
+        o: Vec3,
+        d: Vec3,
+        t: f32,
+        want_uv: bool,
+    ) -> SurfaceInteraction {
         let mut p = o + t * d;
         // Re-project onto the plane (Mitsuba does the same).
         p += (self.center - p).dot(self.n) * self.n;
         let q = (p - self.center) / self.radius;
-        let (uv, dpdu) = self.uv_dpdu(Vec2::new(q.dot(self.s), q.dot(self.t)));
+        let (uv, dpdu) = self.uv_dpdu(Vec2::new(q.dot(self.s), q.dot(self.t)), want_uv);
         let n = if flip { -self.n } else { self.n };
         SurfaceInteraction {
             t,
@@ -143,7 +157,7 @@ impl DiskFrame {
     pub(crate) fn sample_area(&self, u: Vec2, flip: bool) -> PositionSample {
         let l = warp::square_to_uniform_disk_concentric(u);
         let p = self.to_world.point(Vec3::new(l.x, l.y, 0.0));
-        let (uv, _) = self.uv_dpdu(l);
+        let (uv, _) = self.uv_dpdu(l, true);
         let n = if flip { -self.n } else { self.n };
         PositionSample {
             p,
@@ -177,8 +191,9 @@ impl ShapeType for Disk {
         f: &DiskFrame,
         ray: &Ray,
         hit: &PreliminaryIntersection,
+        uv: bool,
     ) -> SurfaceInteraction {
-        f.interaction(self.flip_normals, ray.o, ray.d, hit.t)
+        f.interaction(self.flip_normals, ray.o, ray.d, hit.t, uv)
     }
 
     fn sample_position(&self, f: &DiskFrame, u: Vec2) -> PositionSample {

@@ -36,6 +36,8 @@ pub struct SurfaceInteraction {
     pub ns: Vec3,
     /// ∂p/∂u of the shape's parameterisation (not normalised).
     pub dpdu: Vec3,
+    /// Surface coordinates (Mitsuba's `si.uv`); zero on a sphere or disk made
+    /// [`crate::shape::Shape::without_uv`], whose BSDF does not read them.
     pub uv: Vec2,
     /// Index of the shape in the list the aggregate was built from.
     pub shape: u32,

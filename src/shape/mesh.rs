@@ -504,6 +504,8 @@ impl ShapeType for Mesh {
         cache: &AreaCdf,
         _ray: &Ray,
         hit: &PreliminaryIntersection,
+        // A mesh's uv is a barycentric interpolation, and its ∂p/∂u derives from it.
+        _uv: bool,
     ) -> SurfaceInteraction {
         let normals = self.normals.as_deref().filter(|_| !cache.flat);
         super::triangle::interaction(self, normals, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)

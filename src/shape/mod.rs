@@ -185,12 +185,15 @@ pub trait ShapeType {
     /// Primitive `i` for the aggregate to bound and intersect; `None` if no ray can hit it.
     fn primitive(&self, cache: &Self::Cache, i: usize) -> Option<Primitive>;
 
-    /// The surface data of a hit (`shape`/`prim` ids are filled in by [`Shape`]).
+    /// The surface data of a hit (`shape`/`prim` ids are filled in by [`Shape`]). With `uv`
+    /// false nothing reads the surface coordinates, and a shape whose coordinates cost
+    /// trigonometry (sphere, disk) leaves them zero; every other field is unchanged.
     fn surface_interaction(
         &self,
         cache: &Self::Cache,
         ray: &Ray,
         hit: &PreliminaryIntersection,
+        uv: bool,
     ) -> SurfaceInteraction;
 
     /// A point uniformly distributed by area; `pdf` = 1 / area.
@@ -275,6 +278,8 @@ pub struct Shape {
     bounds: Aabb,
     /// Keys of an animated shape, whose `kind` is then in object space (see `shape/moving.rs`).
     motion: Option<Box<Moving>>,
+    /// Hits compute the surface coordinates (see [`Shape::without_uv`]).
+    uv: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -294,6 +299,7 @@ impl Shape {
             area,
             bounds,
             motion: None,
+            uv: true,
         })
     }
 
@@ -313,7 +319,16 @@ impl Shape {
                 keys: motion,
                 object_area: area_obj,
             })),
+            uv: true,
         })
+    }
+
+    /// This shape, its hits without surface coordinates: nothing will read them (its BSDF
+    /// has no texture), so a sphere's or disk's `uv` (an `atan2`, and an `acos` for the
+    /// sphere) is left zero. Every other field of a hit is as before.
+    pub fn without_uv(mut self) -> Shape {
+        self.uv = false;
+        self
     }
 
     /// The keys of an animated shape (`None` for a static one).
@@ -363,12 +378,13 @@ impl Shape {
         ray: &Ray,
         hit: &PreliminaryIntersection,
     ) -> SurfaceInteraction {
+        let uv = self.uv;
         let mut it = match &self.motion {
-            None => with_cache!(self, |s, c| s.surface_interaction(c, ray, hit)),
+            None => with_cache!(self, |s, c| s.surface_interaction(c, ray, hit, uv)),
             Some(m) => {
                 let xf = m.keys.at_or_nearest(ray.time);
                 let local = moving::to_object_ray(&xf, ray);
-                let it = with_cache!(self, |s, c| s.surface_interaction(c, &local, hit));
+                let it = with_cache!(self, |s, c| s.surface_interaction(c, &local, hit, uv));
                 moving::to_world_interaction(&xf, &it)
             }
         };

@@ -130,14 +130,21 @@ impl Sphere {
         )
     }
 
-    /// Surface data at the hit `o + t d` (Mitsuba: re-projected onto the sphere).
-    pub(crate) fn interaction(&self, o: Vec3, d: Vec3, t: f32) -> SurfaceInteraction {
+    /// Surface data at the hit `o + t d` (Mitsuba: re-projected onto the sphere); `uv` zero
+    /// unless `want_uv`.
+    pub(crate) fn interaction(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t: f32,
+        want_uv: bool,
+    ) -> SurfaceInteraction {
         let mut n = (o + t * d - self.center).normalize_or_zero();
         if n == Vec3::ZERO {
             n = Vec3::Z;
         }
         let p = self.center + self.radius * n;
-        let (uv, dpdu) = self.uv_dpdu(n);
+        let (uv, dpdu) = self.uv_dpdu(n, want_uv);
         let ng = n * self.sign();
         SurfaceInteraction {
             t,
@@ -152,32 +159,34 @@ impl Sphere {
         }
     }
 
-    /// `uv = (φ/2π, θ/π)` and `∂p/∂u = 2π r (−y, x, 0)` of the unit direction `n`, measured in
-    /// the sphere's own frame (`rotation`ᵀ·n; ∂p/∂u turned back to the world).
-    fn uv_dpdu(&self, n: Vec3) -> (Vec2, Vec3) {
-        match self.rotation {
-            None => self.uv_dpdu_local(n),
-            Some(r) => {
-                let (uv, dpdu) = self.uv_dpdu_local(r.transpose() * n);
-                (uv, r * dpdu)
+    /// `uv = (φ/2π, θ/π)` (zero unless `want_uv`) and `∂p/∂u = 2π r (−y, x, 0)` of the unit
+    /// direction `n`, measured in the sphere's own frame (`rotation`ᵀ·n; ∂p/∂u turned back to
+    /// the world).
+    fn uv_dpdu(&self, n: Vec3, want_uv: bool) -> (Vec2, Vec3) {
+        let local = match self.rotation {
+            None => n,
+            Some(r) => r.transpose() * n,
+        };
+        let uv = if want_uv {
+            let theta = local.z.clamp(-1.0, 1.0).acos();
+            let mut phi = local.y.atan2(local.x);
+            if phi < 0.0 {
+                phi += 2.0 * PI;
             }
+            Vec2::new(phi * (0.5 * FRAC_1_PI), theta * FRAC_1_PI)
+        } else {
+            Vec2::ZERO
+        };
+        let dpdu = Vec3::new(-local.y, local.x, 0.0) * (2.0 * PI * self.radius);
+        match self.rotation {
+            None => (uv, dpdu),
+            Some(r) => (uv, r * dpdu),
         }
-    }
-
-    fn uv_dpdu_local(&self, n: Vec3) -> (Vec2, Vec3) {
-        let theta = n.z.clamp(-1.0, 1.0).acos();
-        let mut phi = n.y.atan2(n.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
-        let uv = Vec2::new(phi * (0.5 * FRAC_1_PI), theta * FRAC_1_PI);
-        let dpdu = Vec3::new(-n.y, n.x, 0.0) * (2.0 * PI * self.radius);
-        (uv, dpdu)
     }
 
     pub(crate) fn sample_area(&self, u: Vec2) -> PositionSample {
         let n = warp::square_to_uniform_sphere(u);
-        let (uv, _) = self.uv_dpdu(n);
+        let (uv, _) = self.uv_dpdu(n, true);
         let ng = n * self.sign();
         PositionSample {
             p: self.center + self.radius * n,
@@ -241,7 +250,7 @@ impl Sphere {
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
-        let (uv, _) = self.uv_dpdu(nl);
+        let (uv, _) = self.uv_dpdu(nl, true);
         let ng = nl * self.sign();
         Some(DirectionSample {
             p,
@@ -295,8 +304,9 @@ impl ShapeType for Sphere {
         _: &(),
         ray: &Ray,
         hit: &PreliminaryIntersection,
+        uv: bool,
     ) -> SurfaceInteraction {
-        self.interaction(ray.o, ray.d, hit.t)
+        self.interaction(ray.o, ray.d, hit.t, uv)
     }
 
     fn sample_position(&self, _: &(), u: Vec2) -> PositionSample {

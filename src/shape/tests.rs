@@ -383,6 +383,57 @@ fn sphere_interaction_matches_mitsuba_conventions() {
     assert!((it.ng - -Vec3::Y).length() < 1e-6);
 }
 
+#[test]
+fn a_shape_without_uv_changes_only_its_hits_uv() {
+    // Spheres (plain, flipped, rotated) and a disk, hit from many rays: a hit on the shape made
+    // `without_uv` is the hit on the shape itself bit for bit, but for uv = 0; a mesh keeps uv.
+    let rot = Mat3::from_axis_angle(Vec3::new(0.3, 1.0, -0.2).normalize(), 0.7);
+    let rotated = Shape::new(ShapeKind::Sphere(Sphere {
+        center: Vec3::new(0.2, -0.1, 0.3),
+        radius: 0.8,
+        flip_normals: false,
+        rotation: Some(rot),
+    }))
+    .unwrap();
+    let disk = Shape::new(ShapeKind::Disk(
+        Disk::new(tf(Mat4::from_rotation_x(0.4)), false).unwrap(),
+    ))
+    .unwrap();
+    let shapes = [
+        Shape::sphere(Vec3::ZERO, 1.0, false).unwrap(),
+        Shape::sphere(Vec3::new(0.1, 0.0, -0.2), 1.3, true).unwrap(),
+        rotated,
+        disk,
+        Shape::mesh(Mesh::rectangle(&Transform::IDENTITY)).unwrap(),
+    ];
+    let mut rng = Rng::from_u64(31);
+    for (k, shape) in shapes.iter().enumerate() {
+        let with = Shapes::new(vec![shape.clone()]);
+        let without = Shapes::new(vec![shape.clone().without_uv()]);
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let o = warp::square_to_uniform_sphere(rng.next_2d()) * 3.0;
+            let target = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) - 0.5;
+            let ray = Ray::new(o, (target - o).normalize());
+            let (Some(a), Some(b)) = (
+                with.intersect(&ray, f32::INFINITY),
+                without.intersect(&ray, f32::INFINITY),
+            ) else {
+                continue;
+            };
+            hits += 1;
+            let expect_uv = if k == 4 { a.uv } else { Vec2::ZERO };
+            assert_eq!(b.uv, expect_uv, "shape {k}");
+            let rest = |i: &SurfaceInteraction| (i.t, i.p, i.ng, i.ns, i.dpdu, i.offset);
+            assert_eq!(rest(&a), rest(&b), "shape {k}");
+            if k < 4 {
+                assert_ne!(a.uv, Vec2::ZERO, "shape {k}: the test needs hits with uv");
+            }
+        }
+        assert!(hits > 300, "shape {k}: {hits} hits");
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Built-in meshes and normals
 

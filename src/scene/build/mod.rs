@@ -183,7 +183,11 @@ impl Builder<'_> {
                 }));
                 lights.len() - 1
             }));
-            shapes.push(shape);
+            // The BSDF is the only reader of a hit's surface coordinates.
+            shapes.push(match self.bsdfs[bsdf as usize].reads_uv() {
+                true => shape,
+                false => shape.without_uv(),
+            });
         }
 
         let mut env_lights = Vec::new();
