@@ -733,6 +733,25 @@ fn prefetch(p: *const u8, lines: usize) {
     let _ = (p, lines);
 }
 
+/// The packets of a leaf of `n` slots from slot `first`: each with the slot of its lane 0 and
+/// the mask of its lanes that belong to the leaf (a leaf may share its packets with others,
+/// see `flatten`, whose lanes are masked).
+#[inline(always)]
+fn leaf_packets(
+    packets: &[Packet],
+    first: usize,
+    n: usize,
+) -> impl Iterator<Item = (&Packet, usize, u32)> {
+    let o = first % LANES;
+    let base = first - o;
+    (0..(o + n).div_ceil(LANES)).map(move |q| {
+        let lo = o.saturating_sub(LANES * q);
+        let hi = (o + n - LANES * q).min(LANES);
+        let valid = ((1 << hi) - 1) & !((1 << lo) - 1);
+        (&packets[base / LANES + q], base + LANES * q, valid)
+    })
+}
+
 /// Sphere or disk test (the slow path of a [`MIXED`] leaf).
 #[cold]
 #[inline(never)]
@@ -1031,15 +1050,7 @@ impl Bvh {
                     };
                 }
                 if count & MIXED == 0 {
-                    // The leaf holds lanes o..o + n from the packet of slot `base` on: a leaf
-                    // may share its packet with others (see `flatten`), whose lanes are masked.
-                    let o = first % LANES;
-                    let base = first - o;
-                    for q in 0..(o + n).div_ceil(LANES) {
-                        let pk = &packets[base / LANES + q];
-                        let lo = o.saturating_sub(LANES * q);
-                        let hi = (o + n - LANES * q).min(LANES);
-                        let valid = ((1 << hi) - 1) & !((1 << lo) - 1);
+                    for (pk, slot0, valid) in leaf_packets(packets, first, n) {
                         let quad = r.tri.prefilter4(&pk.p, closest, valid);
                         let mut lanes = quad.candidates | quad.exact_zero;
                         while lanes != 0 {
@@ -1052,27 +1063,21 @@ impl Bvh {
                             } else {
                                 r.tri.finish4(&quad, k, closest, g)
                             };
-                            accept!(base + LANES * q + k, h);
+                            accept!(slot0 + k, h);
                         }
                     }
                 } else if count & SPHERES != 0 {
                     // Spheres, 4 at a time (the roots of `Sphere::intersect`, lane by lane),
                     // each root then chosen in slot order against the current closest hit, as
                     // the scalar loop would.
-                    let o = first % LANES;
-                    let base = first - o;
-                    for q in 0..(o + n).div_ceil(LANES) {
-                        let pk = &packets[base / LANES + q];
-                        let lo = o.saturating_sub(LANES * q);
-                        let hi = (o + n - LANES * q).min(LANES);
-                        let valid = ((1 << hi) - 1) & !((1 << lo) - 1);
+                    for (pk, slot0, valid) in leaf_packets(packets, first, n) {
                         let (meets, t0, t1) = Sphere::roots4(pk.p[0], pk.p[1][0], r.o, r.d);
                         let mut lanes = meets & valid;
                         while lanes != 0 {
                             let k = lanes.trailing_zeros() as usize;
                             lanes &= lanes - 1;
                             let h = Sphere::nearest_root(t0[k], t1[k], closest);
-                            accept!(base + LANES * q + k, h.map(|t| (t, 0.0, 0.0)));
+                            accept!(slot0 + k, h.map(|t| (t, 0.0, 0.0)));
                         }
                     }
                 } else {

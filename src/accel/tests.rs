@@ -22,6 +22,32 @@ fn brute_force(shapes: &[Shape], o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, u
     best
 }
 
+/// Asserts that the aggregate's closest hit (distance, shape, primitive) and its any-hit
+/// answer are brute force's for the ray; whether it hit.
+fn agrees_with_brute_force(
+    shapes: &[Shape],
+    geo: &Aggregate,
+    o: Vec3,
+    d: Vec3,
+    t_max: f32,
+) -> bool {
+    let want = brute_force(shapes, o, d, t_max);
+    let got = geo.intersect(&Ray::new(o, d), t_max);
+    match (want, got) {
+        (None, None) => {}
+        (Some((t, s, p)), Some(it)) => {
+            assert_eq!((it.shape, it.prim, it.t), (s, p, t), "ray {o} {d}");
+        }
+        (w, g) => panic!("ray {o} {d}: brute force {w:?}, bvh {g:?}"),
+    }
+    assert_eq!(
+        geo.occluded(&Ray::new(o, d), t_max),
+        want.is_some(),
+        "ray {o} {d}"
+    );
+    want.is_some()
+}
+
 /// A random soup of triangles of mixed sizes, some spheres and disks, in a unit-ish cube.
 fn random_scene(seed: u64, tris: usize) -> Vec<Shape> {
     let mut rng = Rng::from_u64(seed);
@@ -90,22 +116,7 @@ fn bvh_matches_brute_force_on_random_scenes() {
             } else {
                 f32::INFINITY
             };
-            let want = brute_force(&shapes, o, d, t_max);
-            let got = geo.intersect(&Ray::new(o, d), t_max);
-            match (want, got) {
-                (None, None) => {}
-                (Some((t, s, p)), Some(it)) => {
-                    hits += 1;
-                    assert_eq!((it.shape, it.prim), (s, p), "ray {o} {d}");
-                    assert_eq!(it.t, t);
-                }
-                (w, g) => panic!("ray {o} {d}: brute force {w:?}, bvh {g:?}"),
-            }
-            assert_eq!(
-                geo.occluded(&Ray::new(o, d), t_max),
-                want.is_some(),
-                "ray {o} {d}"
-            );
+            hits += agrees_with_brute_force(&shapes, &geo, o, d, t_max) as u32;
         }
         assert!(hits > 1000, "{hits}");
         let st = geo.bvh().stats();
@@ -147,21 +158,7 @@ fn bvh_matches_brute_force_on_sphere_clusters() {
             random_ray(&mut rng)
         };
         let t_max = [f32::INFINITY, 0.7, 0.05][i % 3];
-        let want = brute_force(&shapes, o, d, t_max);
-        let got = geo.intersect(&Ray::new(o, d), t_max);
-        match (want, got) {
-            (None, None) => {}
-            (Some((t, s, p)), Some(it)) => {
-                hits += 1;
-                assert_eq!((it.shape, it.prim, it.t), (s, p, t), "ray {o} {d}");
-            }
-            (w, g) => panic!("ray {o} {d}: brute force {w:?}, bvh {g:?}"),
-        }
-        assert_eq!(
-            geo.occluded(&Ray::new(o, d), t_max),
-            want.is_some(),
-            "ray {o} {d}"
-        );
+        hits += agrees_with_brute_force(&shapes, &geo, o, d, t_max) as u32;
     }
     assert!(hits > 5_000, "{hits}");
 }
