@@ -13,8 +13,9 @@
 //! child boxes as SoA lanes `b[side][axis][child]` (side 0 the lower corner, 1 the upper), and each child's
 //! `(index, count)`: `count == 0` → `index` is the child's own node; otherwise the child is a
 //! leaf of `count & !(MIXED | SPHERES)` primitives starting at `index` in the leaf-ordered primitive
-//! arrays. Unused slots hold an inverted (empty) box that no ray hits. Boxes are tested four at
-//! a time with SSE (glam `Vec4`). Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
+//! arrays. Unused slots hold an inverted (empty) box that no ray hits. A node's eight boxes are
+//! tested in one pass of 256-bit AVX where the build has it, four at a time with SSE (glam
+//! `Vec4`) otherwise, with the same results. Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
 //! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats); a leaf
 //! of up to 4 primitives shares a packet with the leaves before it when it fits in the packet's
 //! free lanes, any other leaf starts a packet. A triangle leaf is tested 4 triangles at a time,
@@ -690,9 +691,24 @@ impl RayCtx {
     }
 }
 
-/// Slab test of the children of `n`: hit mask (bit k = child k) and entry distances.
+/// Slab test of the children of `n`: hit mask (bit k = child k) and entry distances. With AVX
+/// the eight children are tested in one 256-bit pass, otherwise as two halves of four: the same
+/// operations in the same order on each lane, so the same masks and distances (tested).
 #[inline(always)]
 fn test_children(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        // SAFETY: the `avx` target feature is enabled for this build.
+        unsafe { test_children_avx(n, r, t_max) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    test_children_sse(n, r, t_max)
+}
+
+/// [`test_children`] four children at a time (any target).
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+#[inline(always)]
+fn test_children_sse(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
     let mut mask = 0;
     let mut t = [0.0f32; WIDTH];
     let tmax = Vec4::splat(t_max);
@@ -716,6 +732,46 @@ fn test_children(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
         tn.write_to_slice(&mut t[4 * h..]);
     }
     (mask, t)
+}
+
+/// [`test_children`] for all eight children in 256-bit registers: [`test_children_sse`]'s
+/// operations with the same operand order (`max`/`min` return their second operand on NaN,
+/// as the SSE forms do), so lane by lane the same results.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn test_children_avx(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(WIDTH == 8);
+    let load = |side: usize, a: usize| {
+        // SAFETY: `n.b[side][a]` is 8 contiguous f32; AVX is enabled in this function.
+        unsafe { _mm256_loadu_ps(n.b[side][a].as_ptr()) }
+    };
+    let slab = |a: usize, o: f32, inv: f32| {
+        let (o, inv) = (_mm256_set1_ps(o), _mm256_set1_ps(inv));
+        let near = _mm256_mul_ps(_mm256_sub_ps(load(r.near[a], a), o), inv);
+        let far = _mm256_mul_ps(_mm256_sub_ps(load(1 - r.near[a], a), o), inv);
+        (near, far)
+    };
+    let (nx, fx) = slab(0, r.o.x, r.ix.x);
+    let (ny, fy) = slab(1, r.o.y, r.iy.x);
+    let (nz, fz) = slab(2, r.o.z, r.iz.x);
+    let tn = _mm256_max_ps(
+        _mm256_max_ps(nx, ny),
+        _mm256_max_ps(nz, _mm256_setzero_ps()),
+    );
+    let tf = _mm256_mul_ps(
+        _mm256_min_ps(_mm256_min_ps(fx, fy), fz),
+        _mm256_set1_ps(ROBUST),
+    );
+    let hit = _mm256_cmp_ps::<_CMP_LE_OS>(tn, _mm256_min_ps(tf, _mm256_set1_ps(t_max)));
+    let mut t = [0.0f32; WIDTH];
+    // SAFETY: `t` holds 8 f32.
+    unsafe { _mm256_storeu_ps(t.as_mut_ptr(), tn) };
+    (_mm256_movemask_ps(hit) as u32, t)
 }
 
 /// Hint the cache to fetch `lines` 64-byte lines from `p` (no-op off x86-64). Never faults.
@@ -1107,5 +1163,65 @@ impl Bvh {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod node_tests {
+    use super::*;
+    use crate::sampling::Rng;
+
+    /// The AVX node test (where this build has it) gives every mask bit and entry distance of
+    /// the four-wide one, on random boxes (some empty, some degenerate, some behind the ray)
+    /// and rays with zero, tiny and huge direction components.
+    #[test]
+    fn node_test_is_the_same_at_any_width() {
+        let mut rng = Rng::from_u64(7);
+        let mut f = |s: f32| (rng.next_1d() * 2.0 - 1.0) * s;
+        let mut hits = 0;
+        for case in 0..20_000 {
+            let mut n = EMPTY_NODE;
+            for k in 0..WIDTH {
+                if case % 7 == 0 && k % 3 == 0 {
+                    continue; // an empty slot
+                }
+                for a in 0..3 {
+                    let (c, e) = (f(4.0), f(1.0).abs() * if k == 5 { 0.0 } else { 1.0 });
+                    n.b[0][a][k] = c - e;
+                    n.b[1][a][k] = c + e;
+                }
+            }
+            let o = Vec3::new(f(6.0), f(6.0), f(6.0));
+            // Mostly aimed near a child's centre, so that a fair share of boxes is hit.
+            let k = case % WIDTH;
+            let c = Vec3::from_array(std::array::from_fn(|a| n.b[0][a][k] + n.b[1][a][k])) * 0.5;
+            let aim = if c.is_finite() && case % 3 != 0 {
+                c - o
+            } else {
+                Vec3::ZERO
+            };
+            let mut d = aim + Vec3::new(f(0.3), f(0.3), f(0.3));
+            match case % 5 {
+                0 => d.x = 0.0,
+                1 => d.y = 1e-30,
+                2 => d.z = -1e30,
+                _ => {}
+            }
+            let r = RayCtx::new(o, d);
+            let t_max = if case % 4 == 0 {
+                f32::MAX
+            } else {
+                f(24.0).abs()
+            };
+            let (m4, t4) = test_children_sse(&n, &r, t_max);
+            let (m, t) = test_children(&n, &r, t_max);
+            assert_eq!(m, m4, "case {case}");
+            for k in 0..WIDTH {
+                assert_eq!(t[k].to_bits(), t4[k].to_bits(), "case {case}, child {k}");
+            }
+            hits += m.count_ones();
+        }
+        // Not vacuous: a fair share of boxes is hit, and not all.
+        assert!((2_000..120_000).contains(&hits), "{hits} hits");
     }
 }
