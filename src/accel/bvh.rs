@@ -633,12 +633,8 @@ fn prim_bounds(p: &Prim) -> Aabb {
 struct RayCtx {
     o: Vec3,
     d: Vec3,
-    ox: Vec4,
-    oy: Vec4,
-    oz: Vec4,
-    ix: Vec4,
-    iy: Vec4,
-    iz: Vec4,
+    /// `1/d`, infinite components clamped to ±`f32::MAX`.
+    inv: Vec3,
     /// Per axis, the side (`WideNode::b` index) of a box the ray enters by: 1 (the upper
     /// corner) where the direction is negative. Chosen per ray rather than baked into one
     /// monomorphised loop per octant: eight copies of the traversal (~50 KB of code per query
@@ -664,12 +660,7 @@ impl RayCtx {
         RayCtx {
             o,
             d,
-            ox: Vec4::splat(o.x),
-            oy: Vec4::splat(o.y),
-            oz: Vec4::splat(o.z),
-            ix: Vec4::splat(inv.x),
-            iy: Vec4::splat(inv.y),
-            iz: Vec4::splat(inv.z),
+            inv,
             near: [
                 (inv.x < 0.0) as usize,
                 (inv.y < 0.0) as usize,
@@ -682,9 +673,8 @@ impl RayCtx {
     /// Scalar slab test of one box; entry distance if hit within `(0, t_max)`.
     #[inline]
     fn hit_box(&self, b: &Aabb, t_max: f32) -> bool {
-        let inv = Vec3::new(self.ix.x, self.iy.x, self.iz.x);
-        let t0 = (b.min - self.o) * inv;
-        let t1 = (b.max - self.o) * inv;
+        let t0 = (b.min - self.o) * self.inv;
+        let t1 = (b.max - self.o) * self.inv;
         let tn = t0.min(t1).max_element().max(0.0);
         let tf = t0.max(t1).min_element() * ROBUST;
         tn <= tf.min(t_max)
@@ -712,6 +702,12 @@ fn test_children_sse(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]
     let mut mask = 0;
     let mut t = [0.0f32; WIDTH];
     let tmax = Vec4::splat(t_max);
+    let (ox, oy, oz) = (Vec4::splat(r.o.x), Vec4::splat(r.o.y), Vec4::splat(r.o.z));
+    let (ix, iy, iz) = (
+        Vec4::splat(r.inv.x),
+        Vec4::splat(r.inv.y),
+        Vec4::splat(r.inv.z),
+    );
     for h in 0..WIDTH / 4 {
         let pick = |a: usize| {
             let near = Vec4::from_slice(&n.b[r.near[a]][a][4 * h..]);
@@ -721,13 +717,10 @@ fn test_children_sse(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]
         let (nx, fx) = pick(0);
         let (ny, fy) = pick(1);
         let (nz, fz) = pick(2);
-        let tn = ((nx - r.ox) * r.ix)
-            .max((ny - r.oy) * r.iy)
-            .max(((nz - r.oz) * r.iz).max(Vec4::ZERO));
-        let tf = ((fx - r.ox) * r.ix)
-            .min((fy - r.oy) * r.iy)
-            .min((fz - r.oz) * r.iz)
-            * ROBUST;
+        let tn = ((nx - ox) * ix)
+            .max((ny - oy) * iy)
+            .max(((nz - oz) * iz).max(Vec4::ZERO));
+        let tf = ((fx - ox) * ix).min((fy - oy) * iy).min((fz - oz) * iz) * ROBUST;
         mask |= tn.cmple(tf.min(tmax)).bitmask() << (4 * h);
         tn.write_to_slice(&mut t[4 * h..]);
     }
@@ -756,9 +749,9 @@ unsafe fn test_children_avx(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32;
         let far = _mm256_mul_ps(_mm256_sub_ps(load(1 - r.near[a], a), o), inv);
         (near, far)
     };
-    let (nx, fx) = slab(0, r.o.x, r.ix.x);
-    let (ny, fy) = slab(1, r.o.y, r.iy.x);
-    let (nz, fz) = slab(2, r.o.z, r.iz.x);
+    let (nx, fx) = slab(0, r.o.x, r.inv.x);
+    let (ny, fy) = slab(1, r.o.y, r.inv.y);
+    let (nz, fz) = slab(2, r.o.z, r.inv.z);
     let tn = _mm256_max_ps(
         _mm256_max_ps(nx, ny),
         _mm256_max_ps(nz, _mm256_setzero_ps()),

@@ -59,8 +59,11 @@ impl TriRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
+        let (mut kx, mut ky) = match kz {
+            0 => (1, 2),
+            1 => (2, 0),
+            _ => (0, 1),
+        };
         let d = d.to_array();
         // Keep the winding (and so the sign of det) independent of the permutation.
         if d[kz] < 0.0 {
