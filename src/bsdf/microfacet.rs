@@ -65,7 +65,7 @@ impl Microfacet {
         let a_uv = self.alpha_u * self.alpha_v;
         let d = match self.kind {
             MicrofacetDistribution::Beckmann => {
-                (-(xu * xu + yv * yv) / ct2).exp() / (PI * a_uv * ct2 * ct2)
+                exp_or_zero(-(xu * xu + yv * yv) / ct2) / (PI * a_uv * ct2 * ct2)
             }
             MicrofacetDistribution::Ggx => {
                 let t = xu * xu + yv * yv + ct2;
@@ -124,7 +124,7 @@ impl Microfacet {
             MicrofacetDistribution::Beckmann => {
                 // Λ = (erf(a) − 1)/2 + exp(−a²)/(2a√π), a = 1/(α tan θ) (Walter et al. 2007).
                 let a = 1.0 / t2.sqrt();
-                let lambda = 0.5 * (INV_SQRT_PI * (-a * a).exp() / a - erfc(a));
+                let lambda = 0.5 * (INV_SQRT_PI * exp_or_zero(-a * a) / a - erfc(a));
                 1.0 / (1.0 + lambda)
             }
             MicrofacetDistribution::Ggx => 2.0 / (1.0 + (1.0 + t2).sqrt()),
@@ -236,7 +236,7 @@ fn beckmann_visible_slope_11(cos_theta_i: f32, u: Vec2) -> Vec2 {
     let x_max = erf(cot_theta_i);
     // C at the upper end: 1 + erf(cot) + tan/√π · exp(−cot²) (the product is 0 at normal incidence).
     let tail = if sin_theta_i > 0.0 {
-        c * (-cot_theta_i * cot_theta_i).exp()
+        c * exp_or_zero(-cot_theta_i * cot_theta_i)
     } else {
         0.0
     };
@@ -279,8 +279,18 @@ pub fn erfc(x: f32) -> f32 {
                         + t * (0.278_868_07
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let r = t * (-z * z + poly).exp();
+    let r = t * exp_or_zero(-z * z + poly);
     if x >= 0.0 { r } else { 2.0 - r }
+}
+
+/// `exp(a)`, with the arguments whose f32 result is exactly 0 answered without the call: libm's
+/// `expf` takes a slow path for them (an underflow exception raised, `errno` set), which was 1 %
+/// of a Beckmann scene's time: D and Λ underflow at grazing slopes, the visible-normal sampling's
+/// `erf(cot θ)` and `exp(−cot² θ)` near normal incidence. Below −104 the exact value is under half the least subnormal (e⁻¹⁰⁴ ≈ 6.8e−46), so
+/// 0 is what `expf` rounds it to: the same results bit for bit.
+#[inline(always)]
+fn exp_or_zero(a: f32) -> f32 {
+    if a < -104.0 { 0.0 } else { a.exp() }
 }
 
 /// Error function (absolute error ~1e-7).
@@ -332,6 +342,25 @@ pub fn walter_sampling_scale(cos_theta_i: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::sampling::Rng;
+
+    #[test]
+    fn exp_or_zero_is_exp_bit_for_bit() {
+        // Every f32 from −120 to −80 (where expf goes subnormal, then 0), and some beyond.
+        let (lo, hi) = ((-80.0f32).to_bits(), (-120.0f32).to_bits());
+        let mut zeros = 0;
+        for b in lo..=hi {
+            let a = f32::from_bits(b);
+            assert_eq!(exp_or_zero(a).to_bits(), a.exp().to_bits(), "{a}");
+            zeros += (a.exp() == 0.0) as u32;
+        }
+        assert!(
+            zeros > 0 && zeros < hi - lo,
+            "the sweep crosses the underflow"
+        );
+        for a in [f32::NEG_INFINITY, -1e30, -104.0, 0.0, 1.0, f32::NAN] {
+            assert_eq!(exp_or_zero(a).to_bits(), a.exp().to_bits(), "{a}");
+        }
+    }
 
     #[test]
     fn erf_family_matches_reference_values() {
