@@ -66,6 +66,11 @@ struct PathState {
     prev_p: Vec3,
     /// Its shading normal (`Vec3::ZERO` at the camera), for the light sampler's pmf there.
     prev_n: Vec3,
+    /// The light sampler's [`LightSampler::infinite_share`] there, as next-event estimation
+    /// computed it; NaN where it did not (the camera, a vertex without NEE).
+    ///
+    /// [`LightSampler::infinite_share`]: crate::light::LightSampler::infinite_share
+    prev_share: f32,
     /// The emission at the next hit was already counted (a path split at a dispersive vertex
     /// re-traces the ray that reached it).
     skip_emission: bool,
@@ -107,6 +112,7 @@ impl PathIntegrator {
             prev_pdf: 1.0,
             prev_p: ray.o,
             prev_n: Vec3::ZERO,
+            prev_share: f32::NAN,
             skip_emission: false,
             lane: 0,
         };
@@ -210,6 +216,7 @@ impl PathIntegrator {
 
             // Next-event estimation.
             let depth = st.depth;
+            let mut share = f32::NAN;
             if use_nee && bsdf.has_smooth() {
                 // A number no estimator reads (the choice of the only light, the point on a delta
                 // light) is skipped, not drawn: the draws after it are unchanged.
@@ -220,7 +227,10 @@ impl PathIntegrator {
                     sampler.skip_1d();
                     0.0
                 };
-                let chosen = scene.light_sampler.sample(its.p, its.ns, u_light);
+                share = scene.light_sampler.infinite_share(its.p, its.ns);
+                let chosen = scene
+                    .light_sampler
+                    .sample_with_share(its.p, its.ns, share, u_light);
                 let u = match chosen {
                     Some((li, _)) if !scene.lights[li].is_delta() => sampler.next_2d(),
                     _ => {
@@ -287,6 +297,7 @@ impl PathIntegrator {
             st.prev_pdf = bs.pdf;
             st.prev_p = its.p;
             st.prev_n = its.ns;
+            st.prev_share = share;
             let d = frame.to_world(bs.wo).normalize();
             st.ray = Ray {
                 o: its.spawn_origin(d),
@@ -327,7 +338,13 @@ impl PathIntegrator {
             Strategy::Bsdf => 1.0,
             Strategy::Nee => 0.0,
             Strategy::Mis => {
-                let pmf = scene.light_sampler.pmf(st.prev_p, st.prev_n, light);
+                let ls = &scene.light_sampler;
+                let share = if st.prev_share.is_nan() {
+                    ls.infinite_share(st.prev_p, st.prev_n)
+                } else {
+                    st.prev_share
+                };
+                let pmf = ls.pmf_with_share(st.prev_p, st.prev_n, share, light);
                 if pmf == 0.0 {
                     return 1.0;
                 }

@@ -338,22 +338,48 @@ impl LightSampler {
     /// (index, probability). Lights with zero probability there are never returned.
     #[inline]
     pub fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
-        match &self.inner {
-            Inner::Empty => None,
-            Inner::Single => Some((0, 1.0)),
-            Inner::Table(t) => t.sample(u),
-            Inner::Bvh(b) => b.sample(p, n, u),
-        }
+        self.sample_with_share(p, n, self.infinite_share(p, n), u)
     }
 
     /// The probability that [`LightSampler::sample`] at `p`, `n` returns `light`.
     #[inline]
     pub fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        self.pmf_with_share(p, n, self.infinite_share(p, n), light)
+    }
+
+    /// The part of [`LightSampler::sample`]'s choice at `p`, `n` that [`LightSampler::pmf`]
+    /// there needs again: the infinite lights' share (an importance evaluation at `p` under
+    /// `bvh_adaptive`; a constant, or unused, under the other rules). A path computes it once
+    /// per vertex, for next-event estimation, and keeps it for the MIS weight of the emission
+    /// its BSDF sample finds (`sample_with_share`, `pmf_with_share`: the same values bit for
+    /// bit as `sample` and `pmf`).
+    #[inline]
+    pub fn infinite_share(&self, p: Vec3, n: Vec3) -> f32 {
+        match &self.inner {
+            Inner::Bvh(b) => b.p_infinite_at(p, n),
+            _ => 0.0,
+        }
+    }
+
+    /// [`LightSampler::sample`] with `share` from [`LightSampler::infinite_share`] at `p`, `n`.
+    #[inline]
+    pub fn sample_with_share(&self, p: Vec3, n: Vec3, share: f32, u: f32) -> Option<(usize, f32)> {
+        match &self.inner {
+            Inner::Empty => None,
+            Inner::Single => Some((0, 1.0)),
+            Inner::Table(t) => t.sample(u),
+            Inner::Bvh(b) => b.sample(p, n, share, u),
+        }
+    }
+
+    /// [`LightSampler::pmf`] with `share` from [`LightSampler::infinite_share`] at `p`, `n`.
+    #[inline]
+    pub fn pmf_with_share(&self, p: Vec3, n: Vec3, share: f32, light: usize) -> f32 {
         match &self.inner {
             Inner::Empty => 0.0,
             Inner::Single => 1.0,
             Inner::Table(t) => t.pmf[light],
-            Inner::Bvh(b) => b.pmf(p, n, light),
+            Inner::Bvh(b) => b.pmf(p, n, share, light),
         }
     }
 }
@@ -540,9 +566,9 @@ impl Bvh {
         (total > 0.0).then(|| (c0 / total) as f32)
     }
 
-    fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
+    /// `p_inf`: [`Bvh::p_infinite_at`] at `p`, `n`.
+    fn sample(&self, p: Vec3, n: Vec3, p_inf: f32, u: f32) -> Option<(usize, f32)> {
         let n_inf = self.infinite.len();
-        let p_inf = self.p_infinite_at(p, n);
         if u < p_inf {
             let k = match &self.adaptive {
                 None => ((u / p_inf * n_inf as f32) as usize).min(n_inf - 1),
@@ -584,15 +610,16 @@ impl Bvh {
         }
     }
 
-    fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+    /// `p_inf`: [`Bvh::p_infinite_at`] at `p`, `n`.
+    fn pmf(&self, p: Vec3, n: Vec3, p_inf: f32, light: usize) -> f32 {
         let mut trail = self.trail[light];
         if trail == NONE {
             return match self.infinite.iter().position(|&i| i as usize == light) {
-                Some(k) => self.p_infinite_at(p, n) * self.p_among_infinite(k),
+                Some(k) => p_inf * self.p_among_infinite(k),
                 None => 0.0,
             };
         }
-        let mut pmf = 1.0 - self.p_infinite_at(p, n);
+        let mut pmf = 1.0 - p_inf;
         let mut i = 0;
         loop {
             let node = &self.nodes[i];
