@@ -213,7 +213,10 @@ fn locate(lambda: f32) -> Option<(usize, f32)> {
         return None;
     }
     let t = (lambda - CIE_MIN) * NODES_PER_NM;
-    let i = (t as usize).min(CIE_SAMPLES - 2);
+    // SAFETY: λ ∈ [360, 830] puts t in [0, 94] (and 470·NODES_PER_NM rounds to 94 at most a few
+    // ulps either way), finite and inside u32: the truncation `t as usize` would do, without
+    // its saturation checks for NaN and out-of-range values.
+    let i = (unsafe { t.to_int_unchecked::<u32>() } as usize).min(CIE_SAMPLES - 2);
     Some((i, t - i as f32))
 }
 
@@ -269,10 +272,13 @@ pub fn d65_norm4(lambda: glam::Vec4) -> glam::Vec4 {
         return Vec4::from_array(lambda.to_array().map(d65_norm));
     }
     let t = (lambda - Vec4::splat(CIE_MIN)) * NODES_PER_NM;
-    // t ∈ [0, 94]: truncation to u32 is `locate`'s `t as usize`.
-    let i = t.as_uvec4().min(glam::UVec4::splat(CIE_SAMPLES as u32 - 2));
-    let w1 = t - i.as_vec4();
-    let i = i.to_array().map(|i| i as usize);
+    // t ∈ [0, 94] in every lane: truncation to u32 is `locate`'s, as there without checks.
+    let i = t
+        .to_array()
+        // SAFETY: each lane is finite and in [0, 94] (see `locate`).
+        .map(|t| (unsafe { t.to_int_unchecked::<u32>() }).min(CIE_SAMPLES as u32 - 2));
+    let w1 = t - glam::UVec4::from_array(i).as_vec4();
+    let i = i.map(|i| i as usize);
     let lo = Vec4::from_array(i.map(|i| NODES.d65[i]));
     let hi = Vec4::from_array(i.map(|i| NODES.d65[i + 1]));
     (lo * (Vec4::ONE - w1) + hi * w1) * D65_NORMALIZATION
@@ -282,6 +288,22 @@ pub fn d65_norm4(lambda: glam::Vec4) -> glam::Vec4 {
 mod tests {
     use super::*;
     use crate::spectrum::blackbody::planck;
+
+    /// `locate`'s unchecked truncation is the saturating `as` cast on every f32 in
+    /// [360, 830] (every 17th bit pattern, both ends exactly), and outside it `None`.
+    #[test]
+    fn locate_truncates_as_the_checked_cast_does() {
+        let (lo, hi) = (CIE_MIN.to_bits(), CIE_MAX.to_bits());
+        for b in (lo..=hi).step_by(17).chain([lo, hi]) {
+            let l = f32::from_bits(b);
+            let t = (l - CIE_MIN) * NODES_PER_NM;
+            let i = (t as usize).min(CIE_SAMPLES - 2);
+            assert_eq!(locate(l), Some((i, t - i as f32)), "{l}");
+        }
+        for l in [f32::NAN, 359.99997, 830.00006, f32::INFINITY, -1.0] {
+            assert_eq!(locate(l), None, "{l}");
+        }
+    }
 
     /// ∫ f(λ)·g(λ) dλ over 360–830 by the midpoint rule at 0.01 nm in f64. Both factors are
     /// piecewise linear on 5 nm cells (or smooth), so this is exact to ~1e-9 relative.
