@@ -15,8 +15,8 @@
 //! leaf of `count & !(MIXED | SPHERES)` primitives starting at `index` in the leaf-ordered primitive
 //! arrays. Unused slots hold an inverted (empty) box that no ray hits. A node's eight boxes are
 //! tested in one pass of 256-bit AVX where the build has it, four at a time with SSE (glam
-//! `Vec4`) otherwise, with the same results. Primitive geometry is pre-gathered in [`Packet`]s of 4 slots
-//! in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats); a leaf
+//! `Vec4`) otherwise, with the same results. Primitive geometry is pre-gathered in [`Packet`]s
+//! of 4 slots in SoA form (triangle vertices; a sphere's or disk's parameters in the same 9 floats); a leaf
 //! of up to 4 primitives shares a packet with the leaves before it when it fits in the packet's
 //! free lanes, any other leaf starts a packet. A triangle leaf is tested 4 triangles at a time,
 //! lanes outside the leaf masked

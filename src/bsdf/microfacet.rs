@@ -285,9 +285,10 @@ pub fn erfc(x: f32) -> f32 {
 
 /// `exp(a)`, with the arguments whose f32 result is exactly 0 answered without the call: libm's
 /// `expf` takes a slow path for them (an underflow exception raised, `errno` set), which was 1 %
-/// of a Beckmann scene's time: D and Λ underflow at grazing slopes, the visible-normal sampling's
-/// `erf(cot θ)` and `exp(−cot² θ)` near normal incidence. Below −104 the exact value is under half the least subnormal (e⁻¹⁰⁴ ≈ 6.8e−46), so
-/// 0 is what `expf` rounds it to: the same results bit for bit.
+/// of a Beckmann scene's time: D and Λ underflow at grazing slopes, the visible-normal
+/// sampling's `erf(cot θ)` and `exp(−cot² θ)` near normal incidence. Below −104 the exact value
+/// is under half the least subnormal (e⁻¹⁰⁴ ≈ 6.8e−46), so 0 is what `expf` rounds it to: the
+/// same results bit for bit.
 #[inline(always)]
 fn exp_or_zero(a: f32) -> f32 {
     if a < -104.0 { 0.0 } else { a.exp() }
