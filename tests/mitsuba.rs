@@ -62,7 +62,7 @@ fn a_one_percent_brighter_render_fails() {
     assert!(!o.report.pass, "a ×1.01 render passed:\n{}", o.report);
 }
 
-/// A correlated sampler against Mitsuba: instead of one render's per-pixel variances, 8 renders
+/// A correlated sampler against Mitsuba: instead of one render's per-pixel variances, 16 renders
 /// with different seeds (32 spp each) and the variance from their spread
 /// (`validation::run_replicates`), on the scenes `names`; the same replicates 1 % brighter fail
 /// on the first.
@@ -70,7 +70,7 @@ fn agrees_with_mitsuba_over_seeds(sampler: SamplerType, names: &[&str]) {
     let (all, _) = cases::list(&common::repo()).unwrap();
     for (k, name) in names.iter().enumerate() {
         let case = all.iter().find(|c| c.name == *name).expect("reference");
-        let reps = cases::render_replicates(case, sampler, 32, 8).unwrap();
+        let reps = cases::render_replicates(case, sampler, 32, 16).unwrap();
         let o = cases::compare_replicates(&reps, 1.0).unwrap();
         println!("{}", cases::summary_table(std::slice::from_ref(&o)));
         let s = sampler.name();

@@ -26,7 +26,7 @@ pub struct ValidateArgs {
     #[arg(long, value_enum, default_value = "independent")]
     pub sampler: super::SamplerArg,
     /// Renders with different seeds per scene, for a sampler other than independent.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 16)]
     pub replicates: u32,
 }
 

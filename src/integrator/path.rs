@@ -8,7 +8,8 @@
 //! `q = min(max_λ(β) · η², 0.95)` (docs/conventions.md §7.2).
 //!
 //! Sample dimensions are drawn in the order [`crate::sampling`] documents: per vertex the light
-//! choice and light point (NEE, when used), the BSDF lobe and direction, then Russian roulette.
+//! choice and light point from one 2D draw (NEE, when used), the BSDF lobe and direction, then
+//! Russian roulette.
 //! They are drawn only when they apply, so a vertex consumes 3, 4, 6 or 7 dimensions; each group
 //! starts at its fixed dimension of [`crate::sampling::dims`] (`Sampler::start_dimension`), so a
 //! sampler that stratifies per bounce (`zsobol`) sees each purpose at the same dimension in every
@@ -218,25 +219,35 @@ impl PathIntegrator {
             let depth = st.depth;
             let mut share = f32::NAN;
             if use_nee && bsdf.has_smooth() {
-                // A number no estimator reads (the choice of the only light, the point on a delta
-                // light) is skipped, not drawn: the draws after it are unchanged.
+                // One 2D draw picks the light (its first coordinate, when there is a choice) and
+                // the point on it (that coordinate remapped within the chosen light's interval,
+                // and the second): Mitsuba's sample reuse, which keeps each light's points
+                // stratified. The slot's first dimension is unused, so that the draws of a
+                // one-light scene are where they were. A number no estimator reads (the point on
+                // a delta light) is skipped, not drawn: the draws after it are unchanged.
                 sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Nee));
-                let u_light = if scene.light_sampler.samples_choice() {
-                    sampler.next_1d()
-                } else {
-                    sampler.skip_1d();
-                    0.0
-                };
+                sampler.skip_1d();
                 share = scene.light_sampler.infinite_share(its.p, its.ns);
-                let chosen = scene
-                    .light_sampler
-                    .sample_with_share(its.p, its.ns, share, u_light);
-                let u = match chosen {
-                    Some((li, _)) if !scene.lights[li].is_delta() => sampler.next_2d(),
-                    _ => {
-                        sampler.skip_2d();
-                        Vec2::ZERO
-                    }
+                let (chosen, u) = if scene.light_sampler.samples_choice() {
+                    let u = sampler.next_2d();
+                    let chosen = scene
+                        .light_sampler
+                        .sample_with_share(its.p, its.ns, share, u.x);
+                    let u = chosen.map_or(Vec2::ZERO, |(_, _, x)| Vec2::new(x, u.y));
+                    (chosen.map(|(li, pmf, _)| (li, pmf)), u)
+                } else {
+                    let chosen = scene
+                        .light_sampler
+                        .sample_with_share(its.p, its.ns, share, 0.0)
+                        .map(|(li, pmf, _)| (li, pmf));
+                    let u = match chosen {
+                        Some((li, _)) if !scene.lights[li].is_delta() => sampler.next_2d(),
+                        _ => {
+                            sampler.skip_2d();
+                            Vec2::ZERO
+                        }
+                    };
+                    (chosen, u)
                 };
                 if let Some((li, pmf)) = chosen
                     && let Some(ls) =

@@ -339,6 +339,7 @@ impl LightSampler {
     #[inline]
     pub fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
         self.sample_with_share(p, n, self.infinite_share(p, n), u)
+            .map(|(light, pmf, _)| (light, pmf))
     }
 
     /// The probability that [`LightSampler::sample`] at `p`, `n` returns `light`.
@@ -361,12 +362,26 @@ impl LightSampler {
         }
     }
 
-    /// [`LightSampler::sample`] with `share` from [`LightSampler::infinite_share`] at `p`, `n`.
+    /// [`LightSampler::sample`] with `share` from [`LightSampler::infinite_share`] at `p`, `n`,
+    /// and `u` remapped: (light, probability, `u'`). The numbers `u` that choose a light form
+    /// one interval (a run of the table's CDF, or the nested intervals down the tree), and `u'`
+    /// is `u`'s place in it, so `u'` is uniform on [0, 1) and independent of the choice: it can
+    /// be the light's own first sample coordinate (Mitsuba's sample reuse in
+    /// `sample_emitter_direction`), which keeps a stratified `u` stratified among the samples
+    /// of each light instead of handing each light an unstratified subset of another draw.
+    /// `u'` has log2(1/probability) bits fewer than `u` (18 of f32's 24 left at probability
+    /// 1/64).
     #[inline]
-    pub fn sample_with_share(&self, p: Vec3, n: Vec3, share: f32, u: f32) -> Option<(usize, f32)> {
+    pub fn sample_with_share(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        share: f32,
+        u: f32,
+    ) -> Option<(usize, f32, f32)> {
         match &self.inner {
             Inner::Empty => None,
-            Inner::Single => Some((0, 1.0)),
+            Inner::Single => Some((0, 1.0, u)),
             Inner::Table(t) => t.sample(u),
             Inner::Bvh(b) => b.sample(p, n, share, u),
         }
@@ -416,8 +431,9 @@ impl Table {
         Self { pmf, cdf }
     }
 
+    /// (light, probability, `u` remapped to [0, 1) within the light's CDF interval).
     #[inline]
-    fn sample(&self, u: f32) -> Option<(usize, f32)> {
+    fn sample(&self, u: f32) -> Option<(usize, f32, f32)> {
         let mut i = self
             .cdf
             .partition_point(|&c| c <= u)
@@ -425,7 +441,11 @@ impl Table {
         while self.pmf[i] == 0.0 && i > 0 {
             i -= 1;
         }
-        (self.pmf[i] > 0.0).then_some((i, self.pmf[i]))
+        let pmf = self.pmf[i];
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        // Stepping back over lights of probability 0 (or rounding at the CDF's ends) can put
+        // u a rounding error outside [lo, lo + pmf).
+        (pmf > 0.0).then(|| (i, pmf, ((u - lo) / pmf).clamp(0.0, ONE_MINUS_EPSILON)))
     }
 }
 
@@ -567,11 +587,17 @@ impl Bvh {
     }
 
     /// `p_inf`: [`Bvh::p_infinite_at`] at `p`, `n`.
-    fn sample(&self, p: Vec3, n: Vec3, p_inf: f32, u: f32) -> Option<(usize, f32)> {
+    /// (light, probability, `u` remapped: see [`LightSampler::sample_with_share`]).
+    fn sample(&self, p: Vec3, n: Vec3, p_inf: f32, u: f32) -> Option<(usize, f32, f32)> {
         let n_inf = self.infinite.len();
         if u < p_inf {
-            let k = match &self.adaptive {
-                None => ((u / p_inf * n_inf as f32) as usize).min(n_inf - 1),
+            // v: u's place among the infinite lights, then within the chosen one's interval.
+            let (k, v) = match &self.adaptive {
+                None => {
+                    let x = u / p_inf * n_inf as f32;
+                    let k = (x as usize).min(n_inf - 1);
+                    (k, x - k as f32)
+                }
                 Some((_, w)) => {
                     let mut v = u / p_inf;
                     let mut k = 0;
@@ -579,11 +605,14 @@ impl Bvh {
                         v -= w[k];
                         k += 1;
                     }
-                    k
+                    (k, v / w[k])
                 }
             };
             let pk = self.p_among_infinite(k);
-            return (pk > 0.0).then(|| (self.infinite[k] as usize, p_inf * pk));
+            return (pk > 0.0).then(|| {
+                let v = v.clamp(0.0, ONE_MINUS_EPSILON);
+                (self.infinite[k] as usize, p_inf * pk, v)
+            });
         }
         if self.nodes.is_empty() {
             return None;
@@ -594,7 +623,7 @@ impl Bvh {
         loop {
             let node = &self.nodes[i];
             if node.leaf {
-                return Some((node.index as usize, pmf));
+                return Some((node.index as usize, pmf, u));
             }
             let p0 = self.p_first(i, p, n)?;
             if u < p0 {
@@ -865,6 +894,58 @@ mod tests {
                         assert!(
                             (a - b).abs() <= 1e-3 * a.max(1e-6),
                             "{kind:?} at scale {scale}: light {i} at {p}: pmf {a} at 1, {b} scaled"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The remapped number is `u`'s place in the chosen light's interval: over a fine
+    /// stratified grid of `u`, each light's remapped numbers fill [0, 1) as evenly as the grid
+    /// (so they are uniform and independent of the choice, and a stratified `u` stays
+    /// stratified per light), for the table, the fixed-share tree and the adaptive share, with
+    /// infinite and bounded lights and a light of zero power. A remap that only rescaled, or
+    /// forgot the interval's start, would bunch them.
+    #[test]
+    fn remapped_number_is_stratified_per_light() {
+        let (powers, bounds) = mixed();
+        let infinite: Vec<f32> = (0..bounds.len())
+            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
+            .collect();
+        let samplers = [
+            table(&[1.0, 3.0, 0.0, 0.5, 7.0, 0.01]),
+            LightSampler::with_infinite(LightSamplerKind::Bvh, &powers, &bounds, &infinite),
+            LightSampler::with_infinite(LightSamplerKind::BvhAdaptive, &powers, &bounds, &infinite),
+        ];
+        const N: usize = 1 << 20;
+        const BINS: usize = 8;
+        for (which, s) in samplers.iter().enumerate() {
+            for (p, n) in [
+                (Vec3::new(0.5, -0.2, 0.1), Vec3::new(0.0, 0.6, 0.8)),
+                (Vec3::new(-1.5, 2.0, 0.3), Vec3::new(0.8, 0.0, 0.6)),
+            ] {
+                let share = s.infinite_share(p, n);
+                let mut bins = vec![[0u32; BINS]; bounds.len()];
+                for k in 0..N {
+                    let u = (k as f32 + 0.5) / N as f32;
+                    let Some((i, pmf, v)) = s.sample_with_share(p, n, share, u) else {
+                        continue;
+                    };
+                    assert_eq!(Some((i, pmf)), s.sample(p, n, u));
+                    assert!((0.0..1.0).contains(&v), "sampler {which}: u' = {v}");
+                    bins[i][(v * BINS as f32) as usize] += 1;
+                }
+                for (i, b) in bins.iter().enumerate() {
+                    let total: u32 = b.iter().sum();
+                    let expected = total as f32 / BINS as f32;
+                    // The grid's step, remapped, is 1/(N pmf): ±2 grid points per bin edge,
+                    // plus f32 rounding of u's place (a few ulps of 1/pmf).
+                    let slack = 2.0 + 1e-4 * expected;
+                    for (j, &c) in b.iter().enumerate() {
+                        assert!(
+                            (c as f32 - expected).abs() <= slack,
+                            "sampler {which}, light {i} at {p}: bin {j} holds {c} of {total}"
                         );
                     }
                 }

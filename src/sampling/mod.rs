@@ -31,8 +31,10 @@
 //!    thin lens only) and the time (1D, only when the shutter is open for a non-zero interval);
 //! 2. at each path vertex ([`dims::vertex`] of its depth), in this order and only when they
 //!    apply:
-//!    - next-event estimation (the strategy uses NEE and the BSDF has a non-delta lobe): the
-//!      light choice (1D), then the point on the light (2D) — [`dims::Slot::Nee`];
+//!    - next-event estimation (the strategy uses NEE and the BSDF has a non-delta lobe): one
+//!      unused dimension, then the light choice and the point on the light from one 2D draw
+//!      (the choice's coordinate remapped within the chosen light's probability is the point's
+//!      first coordinate: `LightSampler::sample_with_share`) — [`dims::Slot::Nee`];
 //!    - BSDF sampling: the lobe (1D), then the direction (2D) — always drawn at a vertex that
 //!      continues — [`dims::Slot::Bsdf`];
 //!    - Russian roulette (from `rr_depth` on): 1D — [`dims::Slot::Roulette`].
@@ -40,7 +42,7 @@
 //!    sub-path takes its vertices' dimensions from its own lane `k + 1` of the layout (the
 //!    unsplit path is lane 0), so the sub-paths never share a number.
 //!
-//! A number that nothing would read — the choice of the only light, the point on a delta light,
+//! A number that nothing would read — the unused NEE dimension, the point on a delta light,
 //! the lobe of a one-lobe BSDF, the direction of a delta one — is skipped rather than drawn
 //! ([`Sampler::skip_1d`], [`Sampler::skip_2d`]): its dimensions are consumed all the same, so
 //! every later draw is what it was.
@@ -126,7 +128,9 @@ pub mod dims {
     /// The draws of a path vertex, at their offsets in its [`VERTEX`] dimensions.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     pub enum Slot {
-        /// Light choice (1D), point on the light (2D).
+        /// Unused (1D; the light choice before it shared the point's 2D draw), then the light
+        /// choice and the point on the light (2D: the choice's number remapped is the point's
+        /// first coordinate).
         Nee = 0,
         /// Lobe (1D), direction (2D).
         Bsdf = 3,
