@@ -820,6 +820,14 @@ mod tests {
         (powers, bounds)
     }
 
+    /// The infinite lights' importances for [`mixed`]'s `n` lights: 3 and 0.5 for its two
+    /// infinite ones (the first two), 0 for the bounded ones.
+    fn infinite_importance(n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
+            .collect()
+    }
+
     fn random_point(rng: &mut Rng) -> (Vec3, Vec3) {
         let p = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 10.0 - 5.0;
         let n = crate::sampling::warp::square_to_uniform_sphere(rng.next_2d());
@@ -832,9 +840,7 @@ mod tests {
     #[test]
     fn bvh_pmf_sums_to_one_and_matches_sample() {
         let (powers, bounds) = mixed();
-        let infinite: Vec<f32> = (0..bounds.len())
-            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
-            .collect();
+        let infinite = infinite_importance(bounds.len());
         for kind in [LightSamplerKind::Bvh, LightSamplerKind::BvhAdaptive] {
             let s = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
             pmf_sums_to_one(&s, bounds.len(), kind == LightSamplerKind::Bvh);
@@ -868,9 +874,7 @@ mod tests {
     #[test]
     fn bvh_picks_are_scale_invariant() {
         let (powers, bounds) = mixed();
-        let infinite: Vec<f32> = (0..bounds.len())
-            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
-            .collect();
+        let infinite = infinite_importance(bounds.len());
         for kind in [LightSamplerKind::Bvh, LightSamplerKind::BvhAdaptive] {
             let unit = LightSampler::with_infinite(kind, &powers, &bounds, &infinite);
             for scale in [1e-4f32, 1e4] {
@@ -910,9 +914,7 @@ mod tests {
     #[test]
     fn remapped_number_is_stratified_per_light() {
         let (powers, bounds) = mixed();
-        let infinite: Vec<f32> = (0..bounds.len())
-            .map(|i| [3.0, 0.5].get(i).copied().unwrap_or(0.0))
-            .collect();
+        let infinite = infinite_importance(bounds.len());
         let samplers = [
             table(&[1.0, 3.0, 0.0, 0.5, 7.0, 0.01]),
             LightSampler::with_infinite(LightSamplerKind::Bvh, &powers, &bounds, &infinite),
