@@ -374,7 +374,9 @@ mod tests {
             animation: None,
             color: OutputColor::Rgb,
             variance: false,
-            seconds: 1.5,
+            // The shortest decimal of this f64 is one that serde_json's default (not round-trip)
+            // parser reads one ulp off.
+            seconds: 0.031220170999999998,
             paths: 100,
             rays: 200,
             shadow_rays: 150,

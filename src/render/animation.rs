@@ -123,11 +123,6 @@ mod tests {
                 "must be > 0, got -2",
             ),
             (
-                r#"{ "fps": 1e39, "frames": 4 }"#,
-                "animation.fps",
-                "must be > 0, got inf",
-            ),
-            (
                 r#"{ "fps": 24, "frames": 0 }"#,
                 "animation.frames",
                 "must be >= 1, got 0",
@@ -152,14 +147,32 @@ mod tests {
                 "animation.shutter_angle",
                 "must be in [0, 360] degrees, got -1",
             ),
+        ] {
+            let e = anim(json).unwrap_err();
+            assert_eq!((e.path.as_str(), e.msg.as_str()), (path, msg), "{json}");
+        }
+        // Infinities never come from a scene file (its document pass refuses 1e39 first, and
+        // serde_json refuses it as an f32), but the checks do not rely on that.
+        let desc = |fps, start| AnimationDesc {
+            fps,
+            frames: 4,
+            shutter_angle: 180.0,
+            start,
+        };
+        for (d, path, msg) in [
             (
-                r#"{ "fps": 24, "frames": 2, "start": -1e39 }"#,
+                desc(f32::INFINITY, 0.0),
+                "animation.fps",
+                "must be > 0, got inf",
+            ),
+            (
+                desc(24.0, f32::NEG_INFINITY),
                 "animation.start",
                 "must be a finite number, got -inf",
             ),
         ] {
-            let e = anim(json).unwrap_err();
-            assert_eq!((e.path.as_str(), e.msg.as_str()), (path, msg), "{json}");
+            let e = Animation::from_desc(&d, Path::new("a.json")).unwrap_err();
+            assert_eq!((e.path.as_str(), e.msg.as_str()), (path, msg));
         }
         let e = anim(r#"{ "fps": 1e-38, "frames": 4 }"#).unwrap_err();
         assert_eq!(e.path, "animation.fps");
