@@ -4,7 +4,7 @@
 # (its own target dir, without the committed profile), renders the training set with it, and
 # merges the counts (llvm-profdata from Debian's llvm-19, installed with apt-get when missing:
 # rustc's LLVM 22 writes raw profiles that LLVM 19 reads, and LLVM 22 reads LLVM 19's indexed
-# ones). About 6 minutes on 2 cores. Rerun after changing hot code: a function whose control
+# ones). About 4 minutes on 2 cores. Rerun after changing hot code: a function whose control
 # flow changed since the profile compiles as without one.
 #
 # The training set is every scene in scenes/ and scenes/stress/ with each sampler, at a few
