@@ -635,12 +635,24 @@ struct RayCtx {
     d: Vec3,
     /// `1/d`, infinite components clamped to ±`f32::MAX`.
     inv: Vec3,
-    /// Per axis, the side (`WideNode::b` index) of a box the ray enters by: 1 (the upper
-    /// corner) where the direction is negative. Chosen per ray rather than baked into one
+    /// Per axis, where the eight children's entry planes start in a node's boxes, as an
+    /// offset into `WideNode::b` flattened to 48 f32 (`(side·3 + axis)·WIDTH`): side 1 (the
+    /// upper corner) where the direction is negative. Chosen per ray rather than baked into one
     /// monomorphised loop per octant: eight copies of the traversal (~50 KB of code per query
-    /// kind) thrashed the instruction cache on incoherent rays.
+    /// kind) thrashed the instruction cache on incoherent rays. Kept as offsets, not sides, so
+    /// a node test's six loads need no address arithmetic.
     near: [usize; 3],
+    /// The exit planes' offsets likewise (the other side).
+    far: [usize; 3],
     tri: TriRay,
+}
+
+/// Per axis, the offset of the entry planes (`exit`: the exit planes) of a node's boxes in
+/// `WideNode::b` flattened, for a ray with inverse direction `inv` (see `RayCtx::near`).
+#[inline(always)]
+fn plane_offsets(inv: Vec3, exit: bool) -> [usize; 3] {
+    let at = |negative: bool, a: usize| ((negative != exit) as usize * 3 + a) * WIDTH;
+    [at(inv.x < 0.0, 0), at(inv.y < 0.0, 1), at(inv.z < 0.0, 2)]
 }
 
 /// `1 + 2γ₃` (pbrt-v4 §6.8.2): enlarging the far slab distance makes the f32 slab test
@@ -661,11 +673,8 @@ impl RayCtx {
             o,
             d,
             inv,
-            near: [
-                (inv.x < 0.0) as usize,
-                (inv.y < 0.0) as usize,
-                (inv.z < 0.0) as usize,
-            ],
+            near: plane_offsets(inv, false),
+            far: plane_offsets(inv, true),
             tri: TriRay::new(o, d),
         }
     }
@@ -708,10 +717,11 @@ fn test_children_sse(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]
         Vec4::splat(r.inv.y),
         Vec4::splat(r.inv.z),
     );
+    let planes = n.b.as_flattened().as_flattened();
     for h in 0..WIDTH / 4 {
         let pick = |a: usize| {
-            let near = Vec4::from_slice(&n.b[r.near[a]][a][4 * h..]);
-            let far = Vec4::from_slice(&n.b[1 - r.near[a]][a][4 * h..]);
+            let near = Vec4::from_slice(&planes[r.near[a] + 4 * h..]);
+            let far = Vec4::from_slice(&planes[r.far[a] + 4 * h..]);
             (near, far)
         };
         let (nx, fx) = pick(0);
@@ -739,14 +749,17 @@ fn test_children_sse(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]
 unsafe fn test_children_avx(n: &WideNode, r: &RayCtx, t_max: f32) -> (u32, [f32; WIDTH]) {
     use std::arch::x86_64::*;
     const _: () = assert!(WIDTH == 8);
-    let load = |side: usize, a: usize| {
-        // SAFETY: `n.b[side][a]` is 8 contiguous f32; AVX is enabled in this function.
-        unsafe { _mm256_loadu_ps(n.b[side][a].as_ptr()) }
+    let planes = n.b.as_flattened().as_flattened();
+    let load = |at: usize| {
+        debug_assert!(at + WIDTH <= planes.len());
+        // SAFETY: `at` is a `plane_offsets` offset, `(side·3 + axis)·WIDTH` with side ≤ 1 and
+        // axis ≤ 2, so the 8 f32 from it lie within the 48 of `planes`; AVX is enabled here.
+        unsafe { _mm256_loadu_ps(planes.as_ptr().add(at)) }
     };
     let slab = |a: usize, o: f32, inv: f32| {
         let (o, inv) = (_mm256_set1_ps(o), _mm256_set1_ps(inv));
-        let near = _mm256_mul_ps(_mm256_sub_ps(load(r.near[a], a), o), inv);
-        let far = _mm256_mul_ps(_mm256_sub_ps(load(1 - r.near[a], a), o), inv);
+        let near = _mm256_mul_ps(_mm256_sub_ps(load(r.near[a]), o), inv);
+        let far = _mm256_mul_ps(_mm256_sub_ps(load(r.far[a]), o), inv);
         (near, far)
     };
     let (nx, fx) = slab(0, r.o.x, r.inv.x);

@@ -190,8 +190,15 @@ impl TriRay {
         let w = bx * ay - by * ax;
         let zero = Vec4::ZERO;
         let exact_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & valid;
-        let outside = (u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero))
-            & (u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero));
+        // Edge functions of mixed signs. Lanes with an exact zero are decided apart, and a NaN
+        // lane, whatever its sign bits, never hits (its det, hence t, is NaN in `finish4`), so
+        // on every lane that can hit the sign bits decide as `intersect`'s comparisons do.
+        let (su, sv, sw) = (
+            u.is_negative_bitmask(),
+            v.is_negative_bitmask(),
+            w.is_negative_bitmask(),
+        );
+        let outside = (su ^ sv) | (su ^ sw);
         let det = u + v + w;
         let tt = (u * az + v * bz + w * cz) * Vec4::splat(self.sz);
         let far = Vec4::splat(t_max) * det * Vec4::splat(1.0 + 4.0 * f32::EPSILON);
@@ -201,7 +208,7 @@ impl TriRay {
         let reject_neg = tt.cmpge(zero) | tt.cmplt(far);
         let pm = pos.bitmask();
         let reject = (reject_pos.bitmask() & pm) | (reject_neg.bitmask() & !pm);
-        let keep = !(outside.bitmask() | det.cmpeq(zero).bitmask() | reject) & valid & !exact_zero;
+        let keep = !(outside | det.cmpeq(zero).bitmask() | reject) & valid & !exact_zero;
         let amax = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
         Quad {
             candidates: keep,
