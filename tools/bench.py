@@ -274,7 +274,9 @@ def main(argv=None) -> int:
                 rows = list(csv.DictReader(f))
             print(f"{name}: {len(rows)} points reused from {a.out / (name + '.csv')}", flush=True)
         if not neumann_only:
-            for s in samplers:
+            # A reused scene's JIT is re-measured for the samplers its points are of.
+            used = sorted({r["sampler"] for r in rows if r["renderer"] == "mitsuba"})
+            for s in used if reused else samplers:
                 sc, t_load = bench.mitsuba_scene(conv, s, ladder[0])
                 _, t_first = bench.mitsuba_render(sc, ladder[0], 0)
                 jit[s] = t_load + t_first
@@ -315,14 +317,17 @@ def main(argv=None) -> int:
         curves = summarize(rows)
         chart(a.out / f"{name}.png", name, curves, floor)
         entry = {"scene": name, "floor": floor, "jit": jit, "neumann_only": neumann_only, "times": {},
-                 "reused": reused, "ladder": sorted({int(r["spp"]) for r in rows})}
+                 "reused": reused, "ladder": sorted({int(r["spp"]) for r in rows}),
+                 "repeats": len({int(r["repeat"]) for r in rows})}
         for k, pts in curves.items():
             tp = [(p[1], p[2]) for p in pts]
             (t2, x2), (t3, x3) = time_to(tp, 1e-2), time_to(tp, 1e-3)
             entry["times"][k] = (t2, t3)
             entry.setdefault("how", {})[k] = (x2, x3)
         summary.append(entry)
-    write_readme(a.out, summary, ladder, ladder_alone, a.repeats)
+    # The renders per point as the CSVs hold them (reused scenes may come from another run).
+    repeats = max((e["repeats"] for e in summary), default=a.repeats)
+    write_readme(a.out, summary, ladder, ladder_alone, repeats)
     print(f"bench: wrote {a.out}")
     return 0
 
@@ -377,7 +382,8 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
              f"on {machine()}. Ladder {ladder} spp"
              + ("" if ladder_alone == ladder else f" ({ladder_alone} for the scenes neumann renders alone)")
              + " unless a scene's section gives its own"
-             + f", {repeats} render{'' if repeats == 1 else 's'} per point, renderers "
+             + f", {repeats} render{'' if repeats == 1 else 's'} per point unless a scene's section "
+             "says fewer, renderers "
              "interleaved point by point. neumann is timed as a whole process; Mitsuba "
              "(`llvm_ad_spectral`) in-process with its JIT excluded (timed below), launches under "
              "16 M paths timed on a larger launch and scaled. relMSE against the committed "
@@ -395,6 +401,8 @@ def write_readme(out: Path, summary: list, ladder, ladder_alone, repeats):
                   f"Reference noise floor (relMSE): {e['floor']:.2e}."]
         if e["ladder"] not in (ladder, ladder_alone):
             lines.append(f" Ladder {e['ladder']} spp.")
+        if e["repeats"] != repeats:
+            lines.append(f" {e['repeats']} render{'' if e['repeats'] == 1 else 's'} per point.")
         if e["neumann_only"]:
             lines.append(" Dispersive or animated: Mitsuba cannot render it directly, neumann alone.")
         lines += ["", "| renderer | to relMSE 1e-2 | to 1e-3 | ratio 1e-2 | ratio 1e-3 |", "|---|---|---|---|---|"]
