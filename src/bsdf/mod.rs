@@ -237,6 +237,12 @@ impl Bsdf {
         self.flags().dispersive
     }
 
+    /// It transmits light (a dielectric): the only BSDFs that pass light into a closed
+    /// shape, so the only ones whose shapes [`crate::shape::Shape::with_interior`] pays off for.
+    pub fn transmits(&self) -> bool {
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_))
+    }
+
     /// A parameter is a texture, so evaluating the BSDF reads the hit's `uv` (otherwise the
     /// shapes it is on need not compute it: [`crate::shape::Shape::without_uv`]).
     pub fn reads_uv(&self) -> bool {

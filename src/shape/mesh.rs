@@ -278,6 +278,98 @@ impl Mesh {
         Ok(())
     }
 
+    /// Whether the mesh is the closed, consistently wound boundary of a solid, and which way
+    /// its winding normals `(p1−p0)×(p2−p0)` point: `Some(true)` outward, `Some(false)`
+    /// inward, `None` when it bounds no solid (open, non-manifold, inconsistently wound, a
+    /// degenerate face, or components wound opposite ways).
+    ///
+    /// Vertices are welded by exact position (meshes duplicate them at uv and normal seams);
+    /// then every edge must join exactly two faces, which traverse it in opposite directions
+    /// (an orientable closed 2-manifold), and each edge-connected component's signed volume
+    /// `Σ p0·(p1×p2)/6` (Gauss; positive when the normals point outward) must have the sign
+    /// of every other's. A ray leaving such a surface into the solid (the side its normal
+    /// points away from, for `Some(true)`) must cross the surface again before reaching any
+    /// point outside the solid. Cost: sorting 3 edges per face (about 16 bytes each, freed
+    /// on return).
+    pub fn closed_orientation(&self) -> Option<bool> {
+        let n = self.indices.len();
+        if !(4..1 << 31).contains(&n) {
+            return None;
+        }
+        // Weld: each vertex's canonical id, the first vertex with its exact position (+0.0
+        // added so that −0 and +0 weld).
+        let key = |i: u32| {
+            let p = self.positions[i as usize] + Vec3::ZERO;
+            (p.x.to_bits(), p.y.to_bits(), p.z.to_bits())
+        };
+        let mut order: Vec<u32> = (0..self.positions.len() as u32).collect();
+        order.sort_unstable_by_key(|&i| key(i));
+        let mut canon = vec![0u32; self.positions.len()];
+        for w in 0..order.len() {
+            let i = order[w];
+            canon[i as usize] = if w > 0 && key(order[w - 1]) == key(i) {
+                canon[order[w - 1] as usize]
+            } else {
+                i
+            };
+        }
+        // Undirected edges with their direction and face.
+        let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * n);
+        for (f, tri) in self.indices.iter().enumerate() {
+            let v = tri.map(|i| canon[i as usize]);
+            if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+                return None;
+            }
+            for k in 0..3 {
+                let (a, b) = (v[k], v[(k + 1) % 3]);
+                // The face index with the direction in its lowest bit.
+                edges.push((a.min(b), a.max(b), ((f as u32) << 1) | (a < b) as u32));
+            }
+        }
+        edges.sort_unstable();
+        // Union–find over faces joined by an edge.
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let up = parent[parent[x as usize] as usize];
+                parent[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        // Sorted, an edge's entries are adjacent: exactly two per edge, opposite directions.
+        let mut k = 0;
+        while k < edges.len() {
+            let e0 = edges[k];
+            let same = |e: &(u32, u32, u32)| (e.0, e.1) == (e0.0, e0.1);
+            let Some(e1) = edges.get(k + 1).filter(|e| same(e)) else {
+                return None;
+            };
+            if (e0.2 & 1) == (e1.2 & 1) || edges.get(k + 2).is_some_and(same) {
+                return None;
+            }
+            let (a, b) = (find(&mut parent, e0.2 >> 1), find(&mut parent, e1.2 >> 1));
+            parent[a as usize] = b;
+            k += 2;
+        }
+        let mut volume = vec![0.0f64; n];
+        for f in 0..n {
+            let [p0, p1, p2] = self.triangle(f).map(|p| p.as_dvec3());
+            volume[find(&mut parent, f as u32) as usize] += p0.dot(p1.cross(p2));
+        }
+        let mut sign = 0.0f64;
+        for f in 0..n {
+            if parent[f] == f as u32 {
+                let v = volume[f];
+                if v == 0.0 || v * sign < 0.0 {
+                    return None;
+                }
+                sign = v;
+            }
+        }
+        Some(sign > 0.0)
+    }
+
     #[inline]
     pub fn triangle(&self, i: usize) -> [Vec3; 3] {
         self.indices[i].map(|k| self.positions[k as usize])

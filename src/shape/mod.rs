@@ -280,6 +280,9 @@ pub struct Shape {
     motion: Option<Box<Moving>>,
     /// Hits compute the surface coordinates (see [`Shape::without_uv`]).
     uv: bool,
+    /// Set by [`Shape::with_interior`] for a closed surface: `Some(true)` when a hit's `ng`
+    /// points out of the solid it bounds, `Some(false)` when into it.
+    ng_outward: Option<bool>,
 }
 
 #[derive(Clone, Debug)]
@@ -300,6 +303,7 @@ impl Shape {
             bounds,
             motion: None,
             uv: true,
+            ng_outward: None,
         })
     }
 
@@ -320,6 +324,7 @@ impl Shape {
                 object_area: area_obj,
             })),
             uv: true,
+            ng_outward: None,
         })
     }
 
@@ -329,6 +334,35 @@ impl Shape {
     pub fn without_uv(mut self) -> Shape {
         self.uv = false;
         self
+    }
+
+    /// This shape, knowing whether it bounds a solid (a sphere; a closed, consistently wound
+    /// mesh: [`Mesh::closed_orientation`]), so that [`Shape::enters_interior`] can answer. For
+    /// the shapes under a transmissive BSDF (the scene builder), the only ones whose next-event
+    /// directions can point into them; a moving shape is left as it is.
+    pub fn with_interior(mut self) -> Shape {
+        if self.motion.is_none() {
+            self.ng_outward = match &self.kind {
+                ShapeKind::Sphere(s) => Some(!s.flip_normals),
+                ShapeKind::Mesh(m) => m.closed_orientation().map(|out| out != m.flip_normals),
+                ShapeKind::Disk(_) => None,
+            };
+        }
+        self
+    }
+
+    /// Whether a ray from a hit on this shape with geometric normal `ng` (the hit's own,
+    /// flip-aware) along `d` enters the solid the shape bounds (false unless
+    /// [`Shape::with_interior`] found one). Such a ray crosses the shape again before it
+    /// reaches any point outside the shape's bounds: a shadow ray to such a point is occluded
+    /// without tracing it.
+    #[inline]
+    pub fn enters_interior(&self, ng: Vec3, d: Vec3) -> bool {
+        match self.ng_outward {
+            Some(true) => d.dot(ng) < 0.0,
+            Some(false) => d.dot(ng) > 0.0,
+            None => false,
+        }
     }
 
     /// The keys of an animated shape (`None` for a static one).

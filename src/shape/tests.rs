@@ -1633,3 +1633,139 @@ fn shape_new_validates() {
         );
     }
 }
+
+/// `Mesh::closed_orientation`: the solids (and their winding), and every way of not being one.
+#[test]
+fn closed_orientation_finds_solids_and_only_solids() {
+    let cube = Mesh::cube(&tf(
+        Mat4::from_rotation_y(0.3) * Mat4::from_scale(Vec3::new(2.0, 0.5, 1.0))
+    ));
+    assert_eq!(cube.closed_orientation(), Some(true));
+    let flip = |m: &Mesh| Mesh {
+        indices: m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+        ..m.clone()
+    };
+    assert_eq!(flip(&cube).closed_orientation(), Some(false));
+    // Every face with its own vertices (as at uv seams): welded by position.
+    let mut soup = Mesh::default();
+    for f in &cube.indices {
+        let k = soup.positions.len() as u32;
+        soup.positions.extend(f.map(|i| cube.positions[i as usize]));
+        soup.indices.push([k, k + 1, k + 2]);
+    }
+    assert_eq!(soup.closed_orientation(), Some(true));
+    let sphere = procedural::displaced_sphere(12, 2);
+    assert!(sphere.closed_orientation().is_some());
+    // Two solids wound alike are one closed mesh; wound oppositely, neither side is known.
+    let join = |a: &Mesh, b: &Mesh| {
+        let mut m = a.clone();
+        let k = m.positions.len() as u32;
+        m.positions
+            .extend(b.positions.iter().map(|p| *p + Vec3::new(5.0, 0.0, 0.0)));
+        m.indices.extend(b.indices.iter().map(|f| f.map(|i| i + k)));
+        m
+    };
+    assert_eq!(join(&cube, &cube).closed_orientation(), Some(true));
+    assert_eq!(
+        join(&flip(&cube), &flip(&cube)).closed_orientation(),
+        Some(false)
+    );
+    assert_eq!(join(&cube, &flip(&cube)).closed_orientation(), None);
+    // Open: a face missing; a rectangle.
+    let mut open = cube.clone();
+    open.indices.pop();
+    assert_eq!(open.closed_orientation(), None);
+    assert_eq!(
+        Mesh::rectangle(&Transform::IDENTITY).closed_orientation(),
+        None
+    );
+    // Inconsistently wound: one face turned.
+    let mut turned = cube.clone();
+    turned.indices[3].swap(1, 2);
+    assert_eq!(turned.closed_orientation(), None);
+    // Non-manifold: a third face on an edge; a degenerate face.
+    let mut fin = cube.clone();
+    let [a, b, _] = fin.indices[0];
+    fin.positions.push(Vec3::new(9.0, 9.0, 9.0));
+    let c = fin.positions.len() as u32 - 1;
+    fin.indices.push([a, b, c]);
+    assert_eq!(fin.closed_orientation(), None);
+    let mut degenerate = cube.clone();
+    degenerate.indices.push([0, 0, 1]);
+    assert_eq!(degenerate.closed_orientation(), None);
+}
+
+/// `Shape::enters_interior` is only ever true for directions whose ray crosses the shape again:
+/// from hits on spheres and closed meshes (both windings, both `flip_normals`), from outside
+/// and inside, every sampled direction it calls entering is occluded by the shape itself (what
+/// next-event estimation relies on to skip the shadow ray), and both answers occur.
+#[test]
+fn a_ray_entering_a_closed_shape_meets_it_again() {
+    let mut rng = Rng::from_u64(41);
+    let knot = procedural::displaced_sphere(16, 5);
+    let mut kinds = vec![];
+    for flip in [false, true] {
+        kinds.push(ShapeKind::Sphere(Sphere {
+            center: Vec3::new(0.2, -0.1, 0.3),
+            radius: 0.7,
+            flip_normals: flip,
+            rotation: None,
+        }));
+        for m in [Mesh::cube(&Transform::IDENTITY), knot.clone()] {
+            let inverted = Mesh {
+                indices: m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+                ..m.clone()
+            };
+            for m in [m, inverted] {
+                kinds.push(ShapeKind::Mesh(Mesh {
+                    flip_normals: flip,
+                    ..m
+                }));
+            }
+        }
+    }
+    for kind in kinds {
+        let shape = Shape::new(kind).unwrap().with_interior();
+        assert!(shape.ng_outward.is_some());
+        let g = Shapes::new(vec![shape]);
+        let s = g.shape(0);
+        let (mut entering, mut leaving) = (0, 0);
+        for i in 0..400 {
+            // A hit from outside (every other one) or from the centre of the bounds.
+            let d0 = warp::square_to_uniform_sphere(rng.next_2d());
+            let c = s.bounds().center();
+            let o = if i % 2 == 0 { c - 5.0 * d0 } else { c };
+            let Some(its) = g.intersect(&Ray::new(o, d0), f32::INFINITY) else {
+                continue;
+            };
+            for _ in 0..8 {
+                let d = warp::square_to_uniform_sphere(rng.next_2d());
+                if s.enters_interior(its.ng, d) {
+                    entering += 1;
+                    let r = Ray::new(its.spawn_origin(d), d);
+                    assert!(
+                        g.occluded(&r, f32::INFINITY),
+                        "{:?}: {r:?} escapes",
+                        s.bounds()
+                    );
+                } else {
+                    leaving += 1;
+                }
+            }
+        }
+        assert!(entering > 500 && leaving > 500, "{entering} {leaving}");
+    }
+    // Open shapes never claim an interior.
+    let disk = Shape::new(ShapeKind::Disk(Disk {
+        to_world: Transform::IDENTITY,
+        flip_normals: false,
+    }))
+    .unwrap()
+    .with_interior();
+    let rect = Shape::mesh(Mesh::rectangle(&Transform::IDENTITY))
+        .unwrap()
+        .with_interior();
+    for s in [disk, rect] {
+        assert!(!s.enters_interior(Vec3::Z, -Vec3::Z) && !s.enters_interior(Vec3::Z, Vec3::Z));
+    }
+}

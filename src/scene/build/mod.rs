@@ -183,10 +183,18 @@ impl Builder<'_> {
                 }));
                 lights.len() - 1
             }));
-            // The BSDF is the only reader of a hit's surface coordinates.
-            shapes.push(match self.bsdfs[bsdf as usize].reads_uv() {
-                true => shape,
-                false => shape.without_uv(),
+            // The BSDF is the only reader of a hit's surface coordinates; only a transmissive
+            // one makes next-event estimation look into a closed shape.
+            let b = &self.bsdfs[bsdf as usize];
+            let shape = if b.reads_uv() {
+                shape
+            } else {
+                shape.without_uv()
+            };
+            shapes.push(if b.transmits() {
+                shape.with_interior()
+            } else {
+                shape
             });
         }
 
