@@ -372,7 +372,8 @@ impl PathIntegrator {
 /// bounds (an environment or directional light at infinity always does), so the shadow ray
 /// must cross the shape's surface on its way. Exact, so the image is bit for bit the traced
 /// one's; it only saves the BSDF evaluation and the shadow ray (on torus_knot 15 % of the
-/// shadow rays: from the glass knot towards the light through its own inside; paths/s 1.12).
+/// shadow rays: from the glass knot towards the light through its own inside; paths/s
+/// 1.01–1.12 in five interleaved A/B runs, validation/bench/optimisations.md).
 #[inline]
 fn self_occluded(
     shape: &crate::shape::Shape,
