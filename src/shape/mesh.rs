@@ -287,7 +287,7 @@ impl Mesh {
     /// then every edge must join exactly two faces, which traverse it in opposite directions
     /// (an orientable closed 2-manifold), and each edge-connected component's signed volume
     /// `Σ p0·(p1×p2)/6` (Gauss; positive when the normals point outward) must have the sign
-    /// of every other's. A ray leaving such a surface into the solid (the side its normal
+    /// of every other's, clear of rounding. A ray leaving such a surface into the solid (the side its normal
     /// points away from, for `Some(true)`) must cross the surface again before reaching any
     /// point outside the solid. Cost: sorting 3 edges per face (about 16 bytes each, freed
     /// on return).
@@ -352,16 +352,24 @@ impl Mesh {
             parent[a as usize] = b;
             k += 2;
         }
-        let mut volume = vec![0.0f64; n];
+        // Each component's volume about a point of its own (the first vertex of its root
+        // face: the sum is the same about any point, and near the solid it does not cancel
+        // for a small solid far from the origin), with the sum of the terms' magnitudes: a
+        // volume within rounding of zero decides nothing.
+        let mut volume = vec![(0.0f64, 0.0f64); n];
         for f in 0..n {
-            let [p0, p1, p2] = self.triangle(f).map(|p| p.as_dvec3());
-            volume[find(&mut parent, f as u32) as usize] += p0.dot(p1.cross(p2));
+            let root = find(&mut parent, f as u32) as usize;
+            let o = self.triangle(root)[0].as_dvec3();
+            let [p0, p1, p2] = self.triangle(f).map(|p| p.as_dvec3() - o);
+            let term = p0.dot(p1.cross(p2));
+            volume[root].0 += term;
+            volume[root].1 += term.abs();
         }
         let mut sign = 0.0f64;
         for f in 0..n {
             if parent[f] == f as u32 {
-                let v = volume[f];
-                if v == 0.0 || v * sign < 0.0 {
+                let (v, magnitude) = volume[f];
+                if v.abs() <= 1e-9 * magnitude || v * sign < 0.0 {
                     return None;
                 }
                 sign = v;

@@ -1671,6 +1671,16 @@ fn closed_orientation_finds_solids_and_only_solids() {
         Some(false)
     );
     assert_eq!(join(&cube, &flip(&cube)).closed_orientation(), None);
+    // A millimetre bead a kilometre from the origin: its volume is found about its own point.
+    let bead = Mesh::cube(&tf(Mat4::from_translation(Vec3::new(
+        1000.0, -2000.0, 500.0,
+    )) * Mat4::from_scale(Vec3::splat(1e-3))));
+    assert_eq!(bead.closed_orientation(), Some(true));
+    assert_eq!(flip(&bead).closed_orientation(), Some(false));
+    // Flat, no volume: a closed but collapsed box decides nothing.
+    let mut flat = cube.clone();
+    flat.positions.iter_mut().for_each(|p| p.z = 0.0);
+    assert_eq!(flat.closed_orientation(), None);
     // Open: a face missing; a rectangle.
     let mut open = cube.clone();
     open.indices.pop();
