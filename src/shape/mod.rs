@@ -40,6 +40,8 @@
 //! shape.pdf_direction(ref_p, time, p, n) -> f32   // solid angle
 //! shape.primitive(i) -> Option<Primitive>         // what the aggregate bounds and intersects
 //! shape.compute_surface_interaction(&ray, &PreliminaryIntersection) -> SurfaceInteraction
+//! shape.with_interior().enters_interior(its.ng, d) -> bool  // d goes into the solid a sphere
+//!                                                 // or closed mesh bounds (Mesh::closed_orientation)
 //! ```
 //!
 //! # Mesh options (Mitsuba's `obj`/`ply` parameters)
