@@ -154,10 +154,10 @@ impl DiskFrame {
         }
     }
 
-    pub(crate) fn sample_area(&self, u: Vec2, flip: bool) -> PositionSample {
+    pub(crate) fn sample_area(&self, u: Vec2, flip: bool, want_uv: bool) -> PositionSample {
         let l = warp::square_to_uniform_disk_concentric(u);
         let p = self.to_world.point(Vec3::new(l.x, l.y, 0.0));
-        let (uv, _) = self.uv_dpdu(l, true);
+        let (uv, _) = self.uv_dpdu(l, want_uv);
         let n = if flip { -self.n } else { self.n };
         PositionSample {
             p,
@@ -196,7 +196,7 @@ impl ShapeType for Disk {
         f.interaction(self.flip_normals, ray.o, ray.d, hit.t, uv)
     }
 
-    fn sample_position(&self, f: &DiskFrame, u: Vec2) -> PositionSample {
-        f.sample_area(u, self.flip_normals)
+    fn sample_position(&self, f: &DiskFrame, u: Vec2, uv: bool) -> PositionSample {
+        f.sample_area(u, self.flip_normals, uv)
     }
 }

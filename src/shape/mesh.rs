@@ -611,7 +611,8 @@ impl ShapeType for Mesh {
         super::triangle::interaction(self, normals, hit.prim, hit.tri, hit.t, hit.b1, hit.b2)
     }
 
-    fn sample_position(&self, cdf: &AreaCdf, u: Vec2) -> PositionSample {
+    /// A mesh's `uv` is interpolated whether wanted or not (no trigonometry to save).
+    fn sample_position(&self, cdf: &AreaCdf, u: Vec2, _uv: bool) -> PositionSample {
         self.sample_area(cdf, u)
     }
 }

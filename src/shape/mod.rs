@@ -199,7 +199,10 @@ pub trait ShapeType {
     ) -> SurfaceInteraction;
 
     /// A point uniformly distributed by area; `pdf` = 1 / area.
-    fn sample_position(&self, cache: &Self::Cache, u: Vec2) -> PositionSample;
+    /// With `uv` false nothing reads the sample's surface coordinates (the shape's hits have
+    /// none either: [`Shape::without_uv`]), and a shape whose coordinates cost trigonometry
+    /// leaves them zero.
+    fn sample_position(&self, cache: &Self::Cache, u: Vec2, uv: bool) -> PositionSample;
 
     /// A point as seen from `ref_p` with its solid-angle density; by default an area sample
     /// converted to solid angle (Mitsuba's `Shape::sample_direction`).
@@ -208,8 +211,9 @@ pub trait ShapeType {
         cache: &Self::Cache,
         ref_p: Vec3,
         u: Vec2,
+        uv: bool,
     ) -> Option<DirectionSample> {
-        area_to_direction(ref_p, self.sample_position(cache, u))
+        area_to_direction(ref_p, self.sample_position(cache, u, uv))
     }
 
     /// The density of [`ShapeType::sample_direction`] for the point `p` with normal `n`;
@@ -330,9 +334,10 @@ impl Shape {
         })
     }
 
-    /// This shape, its hits without surface coordinates: nothing will read them (its BSDF
-    /// has no texture), so a sphere's or disk's `uv` (an `atan2`, and an `acos` for the
-    /// sphere) is left zero. Every other field of a hit is as before.
+    /// This shape, its hits and samples without surface coordinates: nothing will read them
+    /// (its BSDF has no texture, and an emitter's radiance is not textured), so a sphere's or
+    /// disk's `uv` (an `atan2`, and an `acos` for the sphere) is left zero. Every other field
+    /// of a hit or sample is as before.
     pub fn without_uv(mut self) -> Shape {
         self.uv = false;
         self
@@ -476,7 +481,7 @@ impl Shape {
     /// A point uniformly distributed by area; `pdf` = 1 / area. Static shapes only (in object
     /// space for an animated one).
     pub fn sample_area(&self, u: Vec2) -> PositionSample {
-        with_cache!(self, |s, c| s.sample_position(c, u))
+        with_cache!(self, |s, c| s.sample_position(c, u, self.uv))
     }
 
     /// A point on the shape as seen from `ref_p`, with its solid-angle density. `None` when the
@@ -484,16 +489,18 @@ impl Shape {
     /// `time` is the path's time (static shapes ignore it).
     pub fn sample_direction(&self, ref_p: Vec3, time: f32, u: Vec2) -> Option<DirectionSample> {
         let Some(m) = &self.motion else {
-            return with_cache!(self, |s, c| ShapeType::sample_direction(s, c, ref_p, u));
+            return with_cache!(self, |s, c| ShapeType::sample_direction(
+                s, c, ref_p, u, self.uv
+            ));
         };
         let xf = m.keys.at_or_nearest(time);
         with_cache!(self, |s, c| {
             if s.samples_solid_angle() {
                 let ref_obj = xf.inv.transform_point3(ref_p);
-                let ds = ShapeType::sample_direction(s, c, ref_obj, u)?;
+                let ds = ShapeType::sample_direction(s, c, ref_obj, u, self.uv)?;
                 moving::to_world_direction(&xf, ref_p, &ds)
             } else {
-                let ps = s.sample_position(c, u);
+                let ps = s.sample_position(c, u, self.uv);
                 area_to_direction(ref_p, moving::to_world_position(&xf, &ps))
             }
         })

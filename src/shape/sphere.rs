@@ -184,9 +184,9 @@ impl Sphere {
         }
     }
 
-    pub(crate) fn sample_area(&self, u: Vec2) -> PositionSample {
+    pub(crate) fn sample_area(&self, u: Vec2, want_uv: bool) -> PositionSample {
         let n = warp::square_to_uniform_sphere(u);
-        let (uv, _) = self.uv_dpdu(n, true);
+        let (uv, _) = self.uv_dpdu(n, want_uv);
         let ng = n * self.sign();
         PositionSample {
             p: self.center + self.radius * n,
@@ -211,11 +211,16 @@ impl Sphere {
 
     /// Outside: uniform in the cone of directions the sphere subtends (its visible cap);
     /// inside: uniform by area, converted to solid angle.
-    pub(crate) fn sample_cone(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+    pub(crate) fn sample_cone(
+        &self,
+        ref_p: Vec3,
+        u: Vec2,
+        want_uv: bool,
+    ) -> Option<DirectionSample> {
         let dc_v = self.center - ref_p;
         let dc2 = dc_v.length_squared();
         if !self.is_outside(dc2) {
-            return super::area_to_direction(ref_p, self.sample_area(u));
+            return super::area_to_direction(ref_p, self.sample_area(u, want_uv));
         }
         let inv_dc = dc2.sqrt().recip();
         let sin_max = self.radius * inv_dc;
@@ -250,7 +255,7 @@ impl Sphere {
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
-        let (uv, _) = self.uv_dpdu(nl, true);
+        let (uv, _) = self.uv_dpdu(nl, want_uv);
         let ng = nl * self.sign();
         Some(DirectionSample {
             p,
@@ -309,13 +314,13 @@ impl ShapeType for Sphere {
         self.interaction(ray.o, ray.d, hit.t, uv)
     }
 
-    fn sample_position(&self, _: &(), u: Vec2) -> PositionSample {
-        self.sample_area(u)
+    fn sample_position(&self, _: &(), u: Vec2, uv: bool) -> PositionSample {
+        self.sample_area(u, uv)
     }
 
     /// Seen from outside, the visible cone is sampled (Mitsuba's `sphere`).
-    fn sample_direction(&self, _: &(), ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
-        self.sample_cone(ref_p, u)
+    fn sample_direction(&self, _: &(), ref_p: Vec3, u: Vec2, uv: bool) -> Option<DirectionSample> {
+        self.sample_cone(ref_p, u, uv)
     }
 
     fn pdf_direction(&self, _: &(), _area: f32, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {

@@ -431,6 +431,33 @@ fn a_shape_without_uv_changes_only_its_hits_uv() {
             }
         }
         assert!(hits > 300, "shape {k}: {hits} hits");
+        // Its samples likewise: by area, and by solid angle from outside and (spheres) inside.
+        let (a, b) = (shape, &without.0[0]);
+        for i in 0..500 {
+            let u = rng.next_2d();
+            let (pa, pb) = (a.sample_area(u), b.sample_area(u));
+            let expect_uv = if k == 4 { pa.uv } else { Vec2::ZERO };
+            assert_eq!(pb.uv, expect_uv, "shape {k}");
+            assert_eq!((pa.p, pa.n, pa.ng, pa.pdf), (pb.p, pb.n, pb.ng, pb.pdf));
+            let r = if i % 2 == 0 { 3.0 } else { 0.1 };
+            let ref_p = warp::square_to_uniform_sphere(rng.next_2d()) * r;
+            match (
+                a.sample_direction(ref_p, 0.0, u),
+                b.sample_direction(ref_p, 0.0, u),
+            ) {
+                (Some(da), Some(db)) => {
+                    let expect_uv = if k == 4 { da.uv } else { Vec2::ZERO };
+                    assert_eq!(db.uv, expect_uv, "shape {k}");
+                    let rest = |d: &DirectionSample| (d.p, d.n, d.ng, d.wi, d.dist, d.pdf);
+                    assert_eq!(rest(&da), rest(&db), "shape {k}");
+                    if k < 4 {
+                        assert_ne!(da.uv, Vec2::ZERO, "shape {k}");
+                    }
+                }
+                (None, None) => {}
+                (x, y) => panic!("shape {k}: {x:?} / {y:?}"),
+            }
+        }
     }
 }
 
