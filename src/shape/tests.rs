@@ -407,6 +407,15 @@ fn a_shape_without_uv_changes_only_its_hits_uv() {
         Shape::mesh(Mesh::rectangle(&Transform::IDENTITY)).unwrap(),
     ];
     let mut rng = Rng::from_u64(31);
+    // Shape k's uv with it and without it: zero without, except the mesh's (k = 4), which keeps
+    // it; the spheres and the disk need uv the test can see vanish.
+    let uv_as_expected = |k: usize, with: Vec2, without: Vec2| {
+        let expect = if k == 4 { with } else { Vec2::ZERO };
+        assert_eq!(without, expect, "shape {k}");
+        if k < 4 {
+            assert_ne!(with, Vec2::ZERO, "shape {k}: the test needs points with uv");
+        }
+    };
     for (k, shape) in shapes.iter().enumerate() {
         let with = Shapes::new(vec![shape.clone()]);
         let without = Shapes::new(vec![shape.clone().without_uv()]);
@@ -422,13 +431,9 @@ fn a_shape_without_uv_changes_only_its_hits_uv() {
                 continue;
             };
             hits += 1;
-            let expect_uv = if k == 4 { a.uv } else { Vec2::ZERO };
-            assert_eq!(b.uv, expect_uv, "shape {k}");
+            uv_as_expected(k, a.uv, b.uv);
             let rest = |i: &SurfaceInteraction| (i.t, i.p, i.ng, i.ns, i.dpdu, i.offset);
             assert_eq!(rest(&a), rest(&b), "shape {k}");
-            if k < 4 {
-                assert_ne!(a.uv, Vec2::ZERO, "shape {k}: the test needs hits with uv");
-            }
         }
         assert!(hits > 300, "shape {k}: {hits} hits");
         // Its samples likewise: by area, and by solid angle from outside and (spheres) inside.
@@ -436,8 +441,7 @@ fn a_shape_without_uv_changes_only_its_hits_uv() {
         for i in 0..500 {
             let u = rng.next_2d();
             let (pa, pb) = (a.sample_area(u), b.sample_area(u));
-            let expect_uv = if k == 4 { pa.uv } else { Vec2::ZERO };
-            assert_eq!(pb.uv, expect_uv, "shape {k}");
+            uv_as_expected(k, pa.uv, pb.uv);
             assert_eq!((pa.p, pa.n, pa.ng, pa.pdf), (pb.p, pb.n, pb.ng, pb.pdf));
             let r = if i % 2 == 0 { 3.0 } else { 0.1 };
             let ref_p = warp::square_to_uniform_sphere(rng.next_2d()) * r;
@@ -446,13 +450,9 @@ fn a_shape_without_uv_changes_only_its_hits_uv() {
                 b.sample_direction(ref_p, 0.0, u),
             ) {
                 (Some(da), Some(db)) => {
-                    let expect_uv = if k == 4 { da.uv } else { Vec2::ZERO };
-                    assert_eq!(db.uv, expect_uv, "shape {k}");
+                    uv_as_expected(k, da.uv, db.uv);
                     let rest = |d: &DirectionSample| (d.p, d.n, d.ng, d.wi, d.dist, d.pdf);
                     assert_eq!(rest(&da), rest(&db), "shape {k}");
-                    if k < 4 {
-                        assert_ne!(da.uv, Vec2::ZERO, "shape {k}");
-                    }
                 }
                 (None, None) => {}
                 (x, y) => panic!("shape {k}: {x:?} / {y:?}"),
