@@ -79,7 +79,14 @@ pub struct Aggregate {
     bounds: Aabb,
     /// Wall-clock seconds [`Aggregate::with_params`] took (all BVHs), for `render --stats`.
     build_seconds: f64,
+    /// Spawned rays leave hits at least Mitsuba 3's fixed offset away
+    /// ([`Aggregate::use_mitsuba_ray_offset`]); false (the default): the hit's own error bound.
+    mitsuba_ray_offset: bool,
 }
+
+/// Mitsuba 3's `math::RayEpsilon<float>` (`Epsilon · 1500`, Epsilon = 2⁻²⁴): a spawned ray's origin
+/// is moved `(1 + max|p|) · RAY_EPSILON` along the geometric normal (`Interaction::offset_p`).
+pub const MITSUBA_RAY_EPSILON: f32 = 1500.0 / 16_777_216.0;
 
 /// An animated shape: its object-space BVH and its world bounds over all times.
 struct Instance {
@@ -118,7 +125,20 @@ impl Aggregate {
             instances,
             bounds,
             build_seconds: t0.elapsed().as_secs_f64(),
+            mitsuba_ray_offset: false,
         }
+    }
+
+    /// Spawn rays as Mitsuba 3 does, at least `(1 + max|p|) · MITSUBA_RAY_EPSILON` off the
+    /// surface, instead of at the hit's own floating-point error bound (a few ulps of `p`): for the
+    /// comparison with Mitsuba's references only (`crate::validation`). Mitsuba's fixed offset
+    /// moves the hard edges its rays resolve — a shadow boundary lies where the shadow ray from a
+    /// point raised by the offset grazes the occluder, shifted by about offset · cot(elevation) —
+    /// and at the references' precision that shows: on seed_case1 (4096 spp against a
+    /// 16,384-spp reference) the mirror sphere's shadow boundary differed by ±0.5–0.7 % in 8×8
+    /// blocks (5–6σ, χ²/B 1.07–1.19), and with the offset emulated χ²/B is 0.90–0.96.
+    pub fn use_mitsuba_ray_offset(&mut self) {
+        self.mitsuba_ray_offset = true;
     }
 
     /// Closest hit with `0 < t < t_max`, with its surface data.
@@ -130,7 +150,13 @@ impl Aggregate {
         } else {
             self.intersect_with_instances(ray, t_max)?
         };
-        Some(self.shapes[hit.shape as usize].compute_surface_interaction(ray, &hit))
+        let mut its = self.shapes[hit.shape as usize].compute_surface_interaction(ray, &hit);
+        if self.mitsuba_ray_offset {
+            its.offset = its
+                .offset
+                .max((1.0 + its.p.abs().max_element()) * MITSUBA_RAY_EPSILON);
+        }
+        Some(its)
     }
 
     /// Closest hit with `0 < t < t_max`, without surface data. For an animated shape the hit's

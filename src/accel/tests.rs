@@ -408,3 +408,37 @@ fn instances_match_brute_force_at_each_time() {
         "{hits} hits, {moving_hits} on moving shapes"
     );
 }
+
+#[test]
+fn mitsuba_ray_offset_raises_every_hit_to_mitsubas_and_only_when_asked() {
+    // Random triangles and spheres, hit from random points towards random points among them:
+    // with the emulation every hit's offset is at least Mitsuba's (1 + max|p|)·ε_ray and
+    // otherwise its own; without it, the hit's own error bound, far below Mitsuba's at these
+    // scales. The hits themselves are the same.
+    let shapes = random_scene(11, 300);
+    let exact = Aggregate::new(shapes.clone());
+    let mut mitsuba = Aggregate::new(shapes);
+    mitsuba.use_mitsuba_ray_offset();
+    let mut rng = Rng::from_u64(5);
+    let (mut hits, mut raised) = (0, 0);
+    for _ in 0..4000 {
+        let o = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 6.0 - Vec3::splat(3.0);
+        let target = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 2.0 - Vec3::ONE;
+        let ray = Ray::new(o, (target - o).normalize());
+        let (Some(a), Some(b)) = (
+            exact.intersect(&ray, f32::INFINITY),
+            mitsuba.intersect(&ray, f32::INFINITY),
+        ) else {
+            continue;
+        };
+        hits += 1;
+        assert_eq!((a.shape, a.prim, a.t, a.p), (b.shape, b.prim, b.t, b.p));
+        let floor = (1.0 + a.p.abs().max_element()) * MITSUBA_RAY_EPSILON;
+        assert_eq!(b.offset, a.offset.max(floor));
+        raised += (a.offset < floor) as u32;
+    }
+    assert!(
+        hits > 1000 && raised > hits / 2,
+        "{hits} hits, {raised} raised"
+    );
+}

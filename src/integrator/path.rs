@@ -257,16 +257,23 @@ impl PathIntegrator {
                     let wo = frame.to_local(ls.wi);
                     let (f, bsdf_pdf) = bsdf.eval_pdf(wl, its.uv, wi, wo);
                     if !f.is_black() && !ls.li.is_black() {
+                        // Aimed from the offset origin at the light's point (Mitsuba's
+                        // `spawn_ray_to`), not along `wi` from the hit: parallel to `wi` but
+                        // offset, a ray that grazes a sphere light ends inside it and is counted
+                        // occluded, by a fraction of the samples that grows with the offset.
                         let o = its.spawn_origin(ls.wi);
-                        let dist = if ls.dist.is_finite() {
-                            (ls.p - o).length() * (1.0 - SHADOW_EPSILON)
+                        let (d, dist) = if ls.dist.is_finite() {
+                            let to = ls.p - o;
+                            let len = to.length();
+                            let d = if len > 0.0 { to / len } else { ls.wi };
+                            (d, len * (1.0 - SHADOW_EPSILON))
                         } else {
-                            f32::INFINITY
+                            (ls.wi, f32::INFINITY)
                         };
                         stats.shadow_rays += 1;
                         let shadow = Ray {
                             o,
-                            d: ls.wi,
+                            d,
                             time: st.ray.time,
                         };
                         if !scene.aggregate.occluded(&shadow, dist) {

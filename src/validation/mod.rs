@@ -223,7 +223,10 @@ fn load(
     spp: u32,
     sampler: SamplerType,
 ) -> Result<(crate::scene::Scene, RenderSettings), String> {
-    let (sc, settings) = crate::render::load_file(&case.scene).map_err(|e| e.to_string())?;
+    let (mut sc, settings) = crate::render::load_file(&case.scene).map_err(|e| e.to_string())?;
+    // The comparison is with Mitsuba's numerics as well as its physics: its fixed ray offset
+    // moves hard edges by a fraction of a pixel, which the references resolve.
+    sc.aggregate.use_mitsuba_ray_offset();
     // An animated scene is rendered at the reference's frame (its shutter, its frame seed).
     let frame = case.reference_meta.as_ref().and_then(|m| m.frame);
     if frame.is_some() && settings.animation.is_none() {
