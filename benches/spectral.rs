@@ -1,10 +1,10 @@
 //! The spectral path from a camera sample's wavelengths to a pixel, per call:
-//! * `wavelengths/sample_visible`: four wavelengths (hero + 3 stratified) from one number;
+//! * `wavelengths/sample_visible`: eight wavelengths (hero + 7 stratified) from one number;
 //! * `rgb2spec/fetch`: an RGB reflectance to sigmoid coefficients (the 64³ table's trilinear
 //!   lookup), what a scene load does per RGB value and an RGB texture per lookup;
 //! * `spectrum/{rgb_reflectance,rgb_illuminant,piecewise}/eval`: a scene spectrum at a path's
-//!   four wavelengths (the sigmoid; × D65 for emission; a 64-node table, copper's η);
-//! * `film/{box,gaussian}/add_sample`: a sample's four-wavelength radiance to linear sRGB
+//!   eight wavelengths (the sigmoid; × D65 for emission; a 64-node table, copper's η);
+//! * `film/{box,gaussian}/add_sample`: a sample's eight-wavelength radiance to linear sRGB
 //!   (through the CIE matching functions) and into the pixel sums, with the box filter and
 //!   with the Gaussian (σ = 0.5 px, splatted into its 5 × 5 footprint);
 //! * `film/develop_xyz`: a 320 × 240 film developed to XYZ (per pixel).

@@ -981,7 +981,7 @@ impl RenderJob<'_> {
         }
         let pixel = neumann::geometry::UVec2::new(x, y);
         let (out, records) = neumann::render::render_pixel(self.scene, settings, pixel, samples);
-        let (mut nonfinite, mut sum, mut kept) = (0, [0.0f64; 4], 0);
+        let (mut nonfinite, mut sum, mut kept) = (0, [0.0f64; neumann::spectrum::N_LAMBDA], 0);
         for r in &records {
             let shown = a.sample.is_some() || !r.kept || records.len() <= 64;
             if shown {

@@ -100,7 +100,7 @@ mod tests {
             let s = c
                 .sample(&wl, Vec2::ZERO, wi, 0.5, Vec2::splat(0.5))
                 .unwrap();
-            assert!((s.weight.0 - glam::Vec4::ONE).abs().max_element() < 1e-6);
+            assert!((s.weight - SampledSpectrum::ONE).abs().max_component() < 1e-6);
             assert_eq!(s.wo, Vec3::new(-wi.x, -wi.y, wi.z));
             assert!(s.delta && s.pdf == 1.0 && s.eta == 1.0);
             assert_eq!(c.eval(&wl, Vec2::ZERO, wi, s.wo), SampledSpectrum::ZERO);

@@ -72,9 +72,14 @@ pub fn fresnel_conductor(
     k: SampledSpectrum,
 ) -> SampledSpectrum {
     let c = cos_theta_i.clamp(0.0, 1.0);
+    eta.zip4(k, |eta, k| conductor4(c, eta, k))
+}
+
+/// [`fresnel_conductor`] on four lanes (`c` = cos θi clamped to [0, 1]).
+#[inline(always)]
+fn conductor4(c: f32, eta: Vec4, k: Vec4) -> Vec4 {
     let c2 = c * c;
     let s2 = 1.0 - c2;
-    let (eta, k) = (eta.0, k.0);
     let t1 = eta * eta - k * k - Vec4::splat(s2);
     let a2b2 = (t1 * t1 + 4.0 * eta * eta * k * k)
         .max(Vec4::ZERO)
@@ -90,7 +95,7 @@ pub fn fresnel_conductor(
     // p and s reflectances coincide, so take the ratio as 1 instead of 0/0.
     let ratio = Vec4::select(denom.cmpgt(Vec4::ZERO), (term3 - term4) / denom, Vec4::ONE);
     let rp = rs * ratio;
-    SampledSpectrum((0.5 * (rs + rp)).clamp(Vec4::ZERO, Vec4::ONE))
+    (0.5 * (rs + rp)).clamp(Vec4::ZERO, Vec4::ONE)
 }
 
 /// Mirror `wi` about the normal +z.
@@ -164,7 +169,7 @@ mod tests {
             for (e, k) in [(zero, one), (zero, zero)] {
                 let r = fresnel_conductor(c, e, k);
                 assert!(
-                    (r.0 - glam::Vec4::ONE).abs().max_element() < 1e-6,
+                    (r - SampledSpectrum::ONE).abs().max_component() < 1e-6,
                     "{c} {r:?}"
                 );
             }

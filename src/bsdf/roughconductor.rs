@@ -258,7 +258,7 @@ mod tests {
                 let f2 = b.eval(&wl, Vec2::ZERO, wo, wi) / wi.z;
                 let scale = f1.max_component().max(1e-3);
                 assert!(
-                    (f1 - f2).0.abs().max_element() < 1e-4 * scale,
+                    (f1 - f2).abs().max_component() < 1e-4 * scale,
                     "{kind:?} {wi} {wo}: {f1:?} {f2:?}"
                 );
                 tested += (f1.max_component() > 0.0) as usize;

@@ -97,7 +97,7 @@ pub(crate) fn check_sample_consistency(
         let (f2, p2) = eval_pdf(s.wo);
         assert!(close(p2, p, 1e-5), "{name}: eval_pdf pdf {p2} vs {p}");
         assert!(
-            (f2 - f).0.abs().max_element() <= 1e-5 * scale + 1e-30,
+            (f2 - f).abs().max_component() <= 1e-5 * scale + 1e-30,
             "{name}: eval_pdf"
         );
     }

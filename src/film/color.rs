@@ -1,12 +1,15 @@
 //! The colour conversions the film needs, behind one private seam.
 //!
 //! The CIE tables live in `spectrum::cie`; the film reaches them only through this file, so the
-//! hot path (`rgb_bar`, four calls per camera sample) has one place to look at.
+//! hot path (`rgb_sum`, once per camera sample over its eight lanes) has one place to look at.
 
 use glam::Vec3;
 
 /// `M_XYZ→sRGB · x̄ȳz̄(λ)` (docs/conventions.md §2.1): the 5 nm table by direct index arithmetic, 0 outside.
+#[cfg(test)]
 pub(crate) use crate::spectrum::cie::rgb_bar;
+/// `Σ_k v_k · rgb_bar(λ_k)` over a path's lanes.
+pub(crate) use crate::spectrum::cie::rgb_sum;
 pub(crate) use crate::spectrum::cie::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, XYZ_TO_SRGB};
 
 /// Linear sRGB planes from X, Y, Z planes (`XYZ_TO_SRGB` per pixel), for display.

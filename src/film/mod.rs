@@ -1,11 +1,11 @@
-//! The film: turns camera samples (four-wavelength radiance) into pixels, like Mitsuba 3's
+//! The film: turns camera samples (eight-wavelength radiance) into pixels, like Mitsuba 3's
 //! `hdrfilm` (docs/conventions.md §2, §8, §11), and writes them as EXR (float32) or PNG previews.
 //!
 //! ## What a sample becomes
 //! A sample with radiance `L_k` at wavelengths `λ_k` drawn with densities `pdf_k` is converted at
 //! once to linear sRGB (Rec. 709 primaries, D65 white, no white balance, negatives kept):
 //!
-//! `RGB = (1/4) · Σ_k L_k / pdf_k · rgb_bar(λ_k) · CIE_Y_NORMALIZATION`, lanes with `pdf_k = 0`
+//! `RGB = (1/8) · Σ_k L_k / pdf_k · rgb_bar(λ_k) · CIE_Y_NORMALIZATION`, lanes with `pdf_k = 0`
 //! skipped (terminated secondaries). A pixel is `Σ w·RGB / Σ w` over the samples reaching it, `w`
 //! being the [`Filter`] weight (1 for the box filter, which puts a sample into the pixel it was
 //! generated in and nowhere else). XYZ output is `SRGB_TO_XYZ · RGB` of the developed pixel, as
@@ -13,7 +13,7 @@
 //!
 //! Optional spectral bands: `N` equal bands over 360–830 nm; band `b` holds the band-averaged
 //! spectral radiance `(1/Δλ) ∫_b L dλ`, estimated without bias from the lanes that fall in it,
-//! `(1/4) Σ_k [λ_k ∈ b] L_k / (pdf_k · Δλ)`, filtered like RGB. They are written as OpenEXR
+//! `(1/8) Σ_k [λ_k ∈ b] L_k / (pdf_k · Δλ)`, filtered like RGB. They are written as OpenEXR
 //! channels in the spectral layout of Fichet, Pacanowski & Wilkie 2021 (see [`exr_io`]).
 //!
 //! ## Variance
@@ -79,9 +79,9 @@ pub use image::{ExrCompression, Image, MetaValue};
 pub use state::{Fnv64, STATE_FORMAT, SampleRange, StateHeader, StateInfo};
 
 use crate::spectrum::{LAMBDA_MAX, LAMBDA_MIN, N_LAMBDA, SampledSpectrum, SampledWavelengths};
-use color::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, rgb_bar};
+use color::{CIE_Y_NORMALIZATION, SRGB_TO_XYZ, rgb_sum};
 use filter::GaussianKernel;
-use glam::{Mat3, UVec2, Vec2, Vec3};
+use glam::{Mat3, UVec2, Vec2, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -313,7 +313,7 @@ struct Splatter {
     bands: u32,
     /// Bands per nm, `N / (830 − 360)`.
     band_per_nm: f32,
-    /// `1 / (4·Δλ)`: the per-lane band estimate is `L/pdf · band_norm`.
+    /// `1 / (N_LAMBDA·Δλ)`: the per-lane band estimate is `L/pdf · band_norm`.
     band_norm: f32,
     stride: usize,
 }
@@ -344,6 +344,8 @@ impl Splatter {
 #[derive(Clone, Copy)]
 struct SampleValue {
     rgb: [f64; 3],
+    /// Whether the film has spectral bands (else `band` and `band_val` are unused).
+    bands: bool,
     band: [u32; N_LAMBDA],
     band_val: [f64; N_LAMBDA],
 }
@@ -354,20 +356,22 @@ impl SampleValue {
     /// `None` when the sample is not finite (a NaN or ∞ from the integrator).
     #[inline(always)]
     fn new(sp: &Splatter, wl: &SampledWavelengths, l: SampledSpectrum) -> Option<Self> {
-        let mut rgb = Vec3::ZERO;
+        // Each lane's estimate L_k / pdf_k; a terminated lane (pdf 0) adds nothing.
+        let v = l.zip4(wl.pdf, |l, pdf| {
+            Vec4::select(pdf.cmpne(Vec4::ZERO), l / pdf, Vec4::ZERO)
+        });
+        let rgb = rgb_sum(wl.lambda, v) * (CIE_Y_NORMALIZATION / N_LAMBDA as f32);
+        if !v.is_finite() || !rgb.is_finite() {
+            return None;
+        }
         let mut band = [NO_BAND; N_LAMBDA];
         let mut band_val = [0.0f64; N_LAMBDA];
-        let mut finite = true;
-        for k in 0..N_LAMBDA {
-            let pdf = wl.pdf[k];
-            if pdf == 0.0 {
-                continue;
-            }
-            let lambda = wl.lambda[k];
-            let v = l[k] / pdf;
-            finite &= v.is_finite();
-            rgb += v * rgb_bar(lambda);
-            if sp.bands > 0 {
+        if sp.bands > 0 {
+            for k in 0..N_LAMBDA {
+                let lambda = wl.lambda[k];
+                if wl.pdf[k] == 0.0 {
+                    continue;
+                }
                 let b = ((lambda - LAMBDA_MIN) * sp.band_per_nm) as i32;
                 // λ = 830 nm exactly belongs to the last band.
                 let b = if lambda == LAMBDA_MAX {
@@ -377,16 +381,13 @@ impl SampleValue {
                 };
                 if lambda >= LAMBDA_MIN && (b as u32) < sp.bands {
                     band[k] = b as u32;
-                    band_val[k] = (v * sp.band_norm) as f64;
+                    band_val[k] = (v[k] * sp.band_norm) as f64;
                 }
             }
         }
-        rgb *= 0.25 * CIE_Y_NORMALIZATION;
-        if !finite || !rgb.is_finite() {
-            return None;
-        }
         Some(Self {
             rgb: [rgb.x as f64, rgb.y as f64, rgb.z as f64],
+            bands: sp.bands > 0,
             band,
             band_val,
         })
@@ -407,9 +408,11 @@ impl SampleValue {
         head[MOM + 3] += w * r * g;
         head[MOM + 4] += w * r * b;
         head[MOM + 5] += w * g * b;
-        for k in 0..N_LAMBDA {
-            if let Some(slot) = bands.get_mut(self.band[k] as usize) {
-                *slot += w * self.band_val[k];
+        if self.bands {
+            for k in 0..N_LAMBDA {
+                if let Some(slot) = bands.get_mut(self.band[k] as usize) {
+                    *slot += w * self.band_val[k];
+                }
             }
         }
     }

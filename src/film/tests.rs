@@ -1,3 +1,4 @@
+use super::color::rgb_bar;
 use super::*;
 use crate::sampling::Rng;
 use crate::spectrum::SampledWavelengths;
@@ -41,12 +42,12 @@ fn sample_rgb(wl: &SampledWavelengths, l: SampledSpectrum) -> Vec3 {
 #[test]
 fn conversion_follows_the_formula_and_skips_terminated_lanes() {
     let mut wl = SampledWavelengths::sample_visible(0.37);
-    let l = SampledSpectrum::new(0.3, 1.2, 2.0, 0.7);
+    let l = SampledSpectrum::cyclic([0.3, 1.2, 2.0, 0.7]);
     let mut expect = Vec3::ZERO;
-    for k in 0..4 {
+    for k in 0..N_LAMBDA {
         expect += l[k] / wl.pdf[k] * rgb_bar(wl.lambda[k]);
     }
-    expect *= 0.25 * CIE_Y_NORMALIZATION;
+    expect *= CIE_Y_NORMALIZATION / N_LAMBDA as f32;
     let got = sample_rgb(&wl, l);
     assert!(
         (got - expect).abs().max_element() < 1e-6 * expect.abs().max_element(),
@@ -55,9 +56,9 @@ fn conversion_follows_the_formula_and_skips_terminated_lanes() {
 
     // Terminated lanes contribute nothing, even when their radiance is garbage.
     wl.terminate_secondary();
-    let l = SampledSpectrum::new(0.3, f32::NAN, f32::INFINITY, 1e30);
+    let l = SampledSpectrum::cyclic([0.3, f32::NAN, f32::INFINITY, 1e30]);
     let got = sample_rgb(&wl, l);
-    let expect = 0.25 * CIE_Y_NORMALIZATION * 0.3 / wl.pdf[0] * rgb_bar(wl.lambda[0]);
+    let expect = CIE_Y_NORMALIZATION / N_LAMBDA as f32 * 0.3 / wl.pdf[0] * rgb_bar(wl.lambda[0]);
     assert!((got - expect).abs().max_element() < 1e-6 * expect.abs().max_element());
 }
 
@@ -70,14 +71,14 @@ fn nonfinite_samples_are_dropped_and_counted() {
         (0, 0),
         (0.5, 0.5),
         &wl,
-        SampledSpectrum::new(1.0, f32::NAN, 1.0, 1.0),
+        SampledSpectrum::cyclic([1.0, f32::NAN, 1.0, 1.0]),
     );
     add(
         &mut f,
         (0, 0),
         (0.5, 0.5),
         &wl,
-        SampledSpectrum::new(f32::INFINITY, 1.0, 1.0, 1.0),
+        SampledSpectrum::cyclic([f32::INFINITY, 1.0, 1.0, 1.0]),
     );
     add(&mut f, (1, 0), (1.5, 0.5), &wl, SampledSpectrum::splat(1.0));
     assert_eq!(f.nonfinite_count(), 2);
@@ -169,7 +170,7 @@ fn variance_of_mean_is_the_unbiased_sample_variance_over_n() {
     let values = [0.2f32, 1.7, 0.9, 3.1, 0.4];
     let mut rgbs = Vec::new();
     for &v in &values {
-        let l = SampledSpectrum::new(v, 0.5 * v, 1.0, v * v);
+        let l = SampledSpectrum::cyclic([v, 0.5 * v, 1.0, v * v]);
         rgbs.push(sample_rgb(&wl, l).as_dvec3());
         add(&mut f, (0, 0), (0.5, 0.5), &wl, l);
     }

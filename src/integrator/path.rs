@@ -27,6 +27,9 @@ use crate::sampling::{Sampler, dims};
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 
+// The sampler's layout has a lane for the unsplit path and one per wavelength's sub-path.
+const _: () = assert!(dims::LANES as usize == 1 + crate::spectrum::N_LAMBDA);
+
 /// Relative shortening of shadow rays so they stop before the light's surface.
 const SHADOW_EPSILON: f32 = 1e-4;
 
@@ -84,10 +87,11 @@ impl PathIntegrator {
     /// Radiance along `ray` (valid for `t_max`) at the wavelengths `wl`, which the caller then
     /// passes to the film with the result.
     ///
-    /// At the first dispersive interface the path is split into one single-wavelength path per
-    /// active lane (each continues with its own IOR), rather than keeping only the hero
-    /// wavelength: lane k's estimate `L_k / pdf_k` stays unbiased, and the four stratified
-    /// wavelengths of the camera sample all survive, which cuts the colour noise of dispersion.
+    /// At the first dispersive interface the path is split into single-wavelength paths, one per
+    /// active lane of a parity picked at random (each continues with its own IOR, counted twice),
+    /// rather than keeping only the hero wavelength: lane k's estimate `L_k / pdf_k` stays
+    /// unbiased, and four stratified wavelengths of the camera sample survive, which cuts the
+    /// colour noise of dispersion.
     /// Each sub-path draws from its own lane of the sampler's dimensions, so the sub-paths'
     /// numbers are independent (the sum of unbiased estimates is unbiased whatever their
     /// correlation; independent numbers are what the independent sampler gives them too).
@@ -194,21 +198,28 @@ impl PathIntegrator {
 
             let bsdf = &scene.bsdfs[scene.shape_bsdf[shape] as usize];
             if bsdf.is_dispersive() && !wl.secondary_terminated() {
-                // Split: lane k continues alone as the hero of its own path (see `li`).
+                // Split: lane k continues alone as the hero of its own path (see `li`). Half of
+                // the lanes do, those of one parity, picked by one number (the NEE slot's first
+                // dimension, which this vertex leaves unused), each counted twice: every lane is
+                // traced with probability 1/2, so the sum stays unbiased, and the four sub-paths
+                // cost what they did when a path carried four wavelengths (tracing all eight
+                // halved prism_dispersion's relMSE for twice the time: no gain per second).
                 let mut sub = st;
                 sub.skip_emission = true;
-                for k in 0..crate::spectrum::N_LAMBDA {
+                sampler.start_dimension(dims::vertex(st.depth, st.lane, dims::Slot::Nee));
+                let parity = ((sampler.next_1d() * 2.0) as usize).min(1);
+                for k in (parity..crate::spectrum::N_LAMBDA).step_by(2) {
                     if wl.pdf[k] == 0.0 {
                         continue;
                     }
                     let mut wl_k = SampledWavelengths {
                         lambda: SampledSpectrum::splat(wl.lambda[k]),
-                        pdf: SampledSpectrum::new(wl.pdf[k], 0.0, 0.0, 0.0),
+                        pdf: SampledSpectrum::lane0(wl.pdf[k]),
                     };
                     sub.beta = SampledSpectrum::splat(st.beta[k]);
                     debug_assert_eq!(st.lane, 0, "a path splits once: its lanes are terminated");
                     sub.lane = k as u32 + 1;
-                    l[k] += self.trace(scene, sub, &mut wl_k, sampler, stats)[0];
+                    l[k] += 2.0 * self.trace(scene, sub, &mut wl_k, sampler, stats)[0];
                 }
                 break;
             }
@@ -327,9 +338,7 @@ impl PathIntegrator {
             st.depth += 1;
 
             if st.depth >= self.rr_depth {
-                let active =
-                    SampledSpectrum::from_fn(|i| if wl.pdf[i] > 0.0 { st.beta[i] } else { 0.0 });
-                let q = (active.max_component() * st.eta * st.eta).min(0.95);
+                let q = (st.beta.active(wl.pdf).max_component() * st.eta * st.eta).min(0.95);
                 sampler.start_dimension(dims::vertex(depth, st.lane, dims::Slot::Roulette));
                 if sampler.next_1d() >= q {
                     break;

@@ -18,7 +18,7 @@ use crate::geometry::{UVec2, Vec2};
 use crate::integrator::{PathIntegrator, Stats};
 use crate::sampling::{Independent, PaddedSobol, Sampler, ZSobol};
 use crate::scene::{Scene, SceneError};
-use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::spectrum::{N_LAMBDA, SampledSpectrum, SampledWavelengths};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -163,11 +163,11 @@ fn render_tile<S: Sampler>(
 #[derive(Clone, Copy, Debug)]
 pub struct SampleRecord {
     pub sample: u32,
-    /// The four wavelengths (nm) and their pdfs; a secondary wavelength terminated by a
+    /// The path's wavelengths (nm) and their pdfs; a secondary wavelength terminated by a
     /// dispersive interface has pdf 0.
-    pub lambda: [f32; 4],
-    pub pdf: [f32; 4],
-    pub radiance: [f32; 4],
+    pub lambda: [f32; N_LAMBDA],
+    pub pdf: [f32; N_LAMBDA],
+    pub radiance: [f32; N_LAMBDA],
     /// Whether the film kept it (false: NaN or infinite, dropped).
     pub kept: bool,
 }
@@ -208,7 +208,7 @@ pub fn render_pixel(
         )),
         SamplerType::PaddedSobol => Box::new(PaddedSobol::new(seed, camera.width)),
     };
-    let arr = |v: SampledSpectrum| [v[0], v[1], v[2], v[3]];
+    let arr = SampledSpectrum::to_array;
     let records: Vec<SampleRecord> = (s0..s1)
         .map(|s| {
             let (wl, l, p_film) =

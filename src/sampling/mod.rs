@@ -38,8 +38,9 @@
 //!    - BSDF sampling: the lobe (1D), then the direction (2D) — always drawn at a vertex that
 //!      continues — [`dims::Slot::Bsdf`];
 //!    - Russian roulette (from `rr_depth` on): 1D — [`dims::Slot::Roulette`].
-//! 3. At a dispersive vertex the path splits into one path per active wavelength lane; lane k's
-//!    sub-path takes its vertices' dimensions from its own lane `k + 1` of the layout (the
+//! 3. At a dispersive vertex the path splits into one path per active wavelength lane of one
+//!    parity, picked by a 1D draw at that vertex's (otherwise unused) first NEE dimension; lane
+//!    k's sub-path takes its vertices' dimensions from its own lane `k + 1` of the layout (the
 //!    unsplit path is lane 0), so the sub-paths never share a number.
 //!
 //! A number that nothing would read — the unused NEE dimension, the point on a delta light,
@@ -106,7 +107,7 @@ pub trait Sampler: Send {
 
 /// Where each purpose's draws start in a camera sample (see the module doc): the camera's
 /// dimensions first, then [`VERTEX`](dims::VERTEX) per path vertex, for each of
-/// [`LANES`](dims::LANES) lanes (the unsplit path and the four single-wavelength sub-paths of a
+/// [`LANES`](dims::LANES) lanes (the unsplit path and the eight single-wavelength sub-paths of a
 /// dispersive split).
 pub mod dims {
     /// Film position (2D).
@@ -121,9 +122,9 @@ pub mod dims {
     pub const CAMERA: u32 = 6;
     /// Dimensions of one path vertex: NEE 1 + 2, BSDF 1 + 2, Russian roulette 1.
     pub const VERTEX: u32 = 7;
-    /// Lane 0 (the path as traced from the camera) and lanes 1…4 (the sub-path of wavelength
-    /// lane k = 0…3 after a dispersive split).
-    pub const LANES: u32 = 5;
+    /// Lane 0 (the path as traced from the camera) and lanes 1…8 (the sub-path of wavelength
+    /// lane k = 0…7 after a dispersive split): `1 + N_LAMBDA`, which the integrator asserts.
+    pub const LANES: u32 = 9;
 
     /// The draws of a path vertex, at their offsets in its [`VERTEX`] dimensions.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]

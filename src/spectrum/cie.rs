@@ -284,6 +284,38 @@ pub fn d65_norm4(lambda: glam::Vec4) -> glam::Vec4 {
     (lo * (Vec4::ONE - w1) + hi * w1) * D65_NORMALIZATION
 }
 
+/// `Σ_k v_k · rgb_bar(λ_k)` over a path's lanes (what the film adds per sample): the cells and
+/// weights of four lanes at a time, the lane's `v` folded into the two node weights, so each lane
+/// costs two multiply-adds of a node's three values. Lanes outside [360, 830] (or NaN) add 0, as
+/// `rgb_bar` is 0 there.
+#[inline]
+pub fn rgb_sum(
+    lambda: crate::spectrum::SampledSpectrum,
+    v: crate::spectrum::SampledSpectrum,
+) -> Vec3 {
+    use glam::Vec4;
+    let mut rgb = Vec3::ZERO;
+    for h in 0..2 {
+        let (lambda, v) = (lambda.0[h], v.0[h]);
+        let inside = lambda.cmpge(Vec4::splat(CIE_MIN)) & lambda.cmple(Vec4::splat(CIE_MAX));
+        // Outside lanes are moved to 360 nm with weight 0, so their index is valid too.
+        let t = (Vec4::select(inside, lambda, Vec4::splat(CIE_MIN)) - Vec4::splat(CIE_MIN))
+            * NODES_PER_NM;
+        let i = t
+            .to_array()
+            // SAFETY: each lane is finite and in [0, 94] (see `locate`).
+            .map(|t| (unsafe { t.to_int_unchecked::<u32>() }).min(CIE_SAMPLES as u32 - 2));
+        let w1 = t - glam::UVec4::from_array(i).as_vec4();
+        let v = Vec4::select(inside, v, Vec4::ZERO);
+        let (c0, c1) = ((v * (Vec4::ONE - w1)).to_array(), (v * w1).to_array());
+        for k in 0..4 {
+            let i = i[k] as usize;
+            rgb += Vec3::from(NODES.rgb[i]) * c0[k] + Vec3::from(NODES.rgb[i + 1]) * c1[k];
+        }
+    }
+    rgb
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

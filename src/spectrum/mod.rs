@@ -1,4 +1,4 @@
-//! Spectra: the four-lane sampled representation carried by paths, and the scene-level spectral
+//! Spectra: the eight-lane sampled representation carried by paths, and the scene-level spectral
 //! functions (constants, RGB upsampled with Jakob–Hanika sigmoid polynomials, tabulated,
 //! blackbody, D65) evaluated at a path's wavelengths.
 //!
@@ -61,41 +61,45 @@ impl Spectrum {
         }
     }
 
-    /// Values at a path's four wavelengths.
+    /// Values at a path's wavelengths.
     #[inline]
     pub fn eval(&self, wl: &SampledWavelengths) -> SampledSpectrum {
         match self {
             Spectrum::Constant(v) => SampledSpectrum::splat(*v),
-            // The common case (RGB reflectances) in one SIMD evaluation of the 4 lanes.
+            // The common case (RGB reflectances) in one SIMD evaluation per 4 lanes.
             Spectrum::Rgb {
                 coeffs,
                 scale,
                 illuminant: false,
-            } => SampledSpectrum(rgb2spec::eval_sigmoid4(*coeffs, wl.lambda.0) * *scale),
+            } => wl
+                .lambda
+                .map4(|l| rgb2spec::eval_sigmoid4(*coeffs, l) * *scale),
             // RGB emission (every NEE sample of an RGB light): the same operations as
-            // `eval_one`, the sigmoid on 4 lanes at once.
+            // `eval_one`, the sigmoid on 4 lanes at a time.
             Spectrum::Rgb {
                 coeffs,
                 scale,
                 illuminant: true,
             } => {
-                let d65 = SampledSpectrum(cie::d65_norm4(wl.lambda.0));
-                SampledSpectrum(rgb2spec::eval_sigmoid4(*coeffs, wl.lambda.0) * *scale) * d65
+                let d65 = wl.lambda.map4(cie::d65_norm4);
+                wl.lambda
+                    .map4(|l| rgb2spec::eval_sigmoid4(*coeffs, l) * *scale)
+                    * d65
             }
             // Tabulated (a conductor's η and k: 2 tables looked up 4 times at every vertex on
             // it, in its NEE evaluation and again when it is sampled): memoised per thread.
-            Spectrum::Piecewise(p) => SampledSpectrum(p.eval4(wl.lambda.0)),
+            Spectrum::Piecewise(p) => p.eval_sampled(wl.lambda),
             // Planck's law (an exp in f64 per lane), evaluated at every light sample of a
             // blackbody emitter at the path's fixed wavelengths: memoised per thread too, keyed
             // by its two parameters.
             Spectrum::Blackbody { temperature, scale } => {
                 let key = (temperature.to_bits() as u64) << 32 | scale.to_bits() as u64;
-                SampledSpectrum(memo::lookup(memo::BLACKBODY, key, wl.lambda.0, || {
-                    glam::Vec4::from_array(wl.lambda.0.to_array().map(|l| self.eval_one(l)))
-                }))
+                memo::lookup(memo::BLACKBODY, key, wl.lambda, || {
+                    wl.lambda.map(|l| self.eval_one(l))
+                })
             }
-            // The D65 table at 4 lanes at once (the same values as `eval_one`).
-            Spectrum::D65 { scale } => SampledSpectrum(cie::d65_norm4(wl.lambda.0) * *scale),
+            // The D65 table at 4 lanes at a time (the same values as `eval_one`).
+            Spectrum::D65 { scale } => wl.lambda.map4(|l| cie::d65_norm4(l) * *scale),
         }
     }
 
@@ -139,7 +143,7 @@ impl PartialEq for PiecewiseLinear {
     }
 }
 
-/// The values tabulated spectra and blackbodies last took on this thread, at which four
+/// The values tabulated spectra and blackbodies last took on this thread, at which eight
 /// wavelengths: a path's wavelengths stay the same from vertex to vertex, a BSDF evaluates its
 /// tables at a vertex both for next-event estimation and for sampling, and a blackbody light is
 /// evaluated at each of its light samples, so most lookups repeat an earlier one.
@@ -147,7 +151,7 @@ impl PartialEq for PiecewiseLinear {
 /// the same kind and key and equal wavelengths (NaN never matches; -0 and +0 compare equal and
 /// give the same value), so values are the computed ones bit for bit.
 mod memo {
-    use glam::Vec4;
+    use super::SampledSpectrum;
     use std::cell::Cell;
 
     pub const SLOTS: usize = 8;
@@ -162,15 +166,15 @@ mod memo {
         /// 0: empty.
         pub kind: u32,
         pub key: u64,
-        pub lambda: Vec4,
-        pub value: Vec4,
+        pub lambda: SampledSpectrum,
+        pub value: SampledSpectrum,
     }
 
     const EMPTY: Entry = Entry {
         kind: 0,
         key: 0,
-        lambda: Vec4::ZERO,
-        value: Vec4::ZERO,
+        lambda: SampledSpectrum::ZERO,
+        value: SampledSpectrum::ZERO,
     };
 
     thread_local! {
@@ -181,11 +185,21 @@ mod memo {
 
     /// The memoised value of spectrum (`kind`, `key`) at `lambda`, or `compute()`'s, stored.
     #[inline]
-    pub fn lookup(kind: u32, key: u64, lambda: Vec4, compute: impl FnOnce() -> Vec4) -> Vec4 {
+    pub fn lookup(
+        kind: u32,
+        key: u64,
+        lambda: SampledSpectrum,
+        compute: impl FnOnce() -> SampledSpectrum,
+    ) -> SampledSpectrum {
         MEMO.with(|m| {
             let slot = &m[(key ^ key >> 32) as usize & (SLOTS - 1)];
             let e = slot.get();
-            if e.kind == kind && e.key == key && e.lambda.cmpeq(lambda).all() {
+            let same = |a: glam::Vec4, b: glam::Vec4| a.cmpeq(b).all();
+            if e.kind == kind
+                && e.key == key
+                && same(e.lambda.0[0], lambda.0[0])
+                && same(e.lambda.0[1], lambda.0[1])
+            {
                 return e.value;
             }
             let value = compute();
@@ -225,10 +239,12 @@ impl PiecewiseLinear {
         }
     }
 
-    /// [`Self::eval`] at four wavelengths, through the thread's memo (see [`memo`]).
+    /// [`Self::eval`] at a path's wavelengths, through the thread's memo (see [`memo`]).
     #[inline]
-    pub fn eval4(&self, lambda: glam::Vec4) -> glam::Vec4 {
-        memo::lookup(memo::TABLE, self.id, lambda, || self.eval4_direct(lambda))
+    pub fn eval_sampled(&self, lambda: SampledSpectrum) -> SampledSpectrum {
+        memo::lookup(memo::TABLE, self.id, lambda, || {
+            lambda.map4(|l| self.eval4_direct(l))
+        })
     }
 
     /// [`Self::eval`] at four wavelengths without the memo: each lane's segment found as `eval`
@@ -381,21 +397,22 @@ mod tests {
         };
         let mut tables: Vec<PiecewiseLinear> = (0..3 * memo::SLOTS).map(table).collect();
         tables.push(tables[5].clone());
-        let mut lambda = Vec4::splat(500.0);
+        let mut lambda = SampledSpectrum::splat(500.0);
         for step in 0..20_000 {
             match rng.next_1d() {
                 u if u < 0.4 => {}
-                u if u < 0.6 => lambda.x = 350.0 + 500.0 * rng.next_1d(),
+                u if u < 0.5 => lambda[0] = 350.0 + 500.0 * rng.next_1d(),
+                u if u < 0.6 => lambda[N_LAMBDA - 1] = 350.0 + 500.0 * rng.next_1d(),
                 u if u < 0.65 => {
                     // Rebuild one table: its successor must not see its old entries.
                     let k = (rng.next_1d() * tables.len() as f32) as usize % tables.len();
                     tables[k] = table(step % 7);
                 }
-                _ => lambda = Vec4::from_array([0; 4].map(|_| 350.0 + 500.0 * rng.next_1d())),
+                _ => lambda = SampledSpectrum::from_fn(|_| 350.0 + 500.0 * rng.next_1d()),
             }
             let p = &tables[(rng.next_1d() * tables.len() as f32) as usize % tables.len()];
-            let got = p.eval4(lambda);
-            for i in 0..4 {
+            let got = p.eval_sampled(lambda);
+            for i in 0..N_LAMBDA {
                 assert_eq!(got[i].to_bits(), p.eval(lambda[i]).to_bits(), "step {step}");
             }
         }
