@@ -71,15 +71,30 @@ def git_commit() -> str:
 
 
 def machine() -> str:
-    cpu = platform.processor() or "cpu"
+    """CPU, cores, widest vector ISA and OS. The ISA is part of the result, not a detail: Mitsuba's
+    LLVM backend runs one path per SIMD lane, 16 paths per instruction with AVX-512 and 8 with
+    AVX2 (its bundled Dr.Jit says so), while neumann traces one path at a time: under the same
+    "AMD EPYC" name, cornell_box's ratio against `multijitter` at relMSE 1e-2 measured 1.04 on a
+    Zen 3 (AVX2, commit 410680d) and 1.81 on a Zen 5 (AVX-512, the same images at 0b1d7b2)."""
+    cpu, named, flags = platform.processor() or "cpu", False, set()
     try:
         for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
+            if line.startswith("model name") and not named:
+                cpu, named = line.split(":", 1)[1].strip(), True
+            elif line.startswith("flags"):
+                flags = set(line.split(":", 1)[1].split())
                 break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+    isa = ("AVX-512 (Mitsuba's LLVM packets: 16 lanes)" if "avx512f" in flags else
+           "AVX2 (Mitsuba's LLVM packets: 8 lanes)" if "avx2" in flags else "no AVX2")
+    l1d = ""
+    try:
+        size = Path("/sys/devices/system/cpu/cpu0/cache/index0/size").read_text().strip()
+        l1d = f", L1d {size} per core"
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {isa}{l1d}, {platform.system()} {platform.release()}"
 
 
 def rel_mse(img: np.ndarray, ref: np.ndarray) -> float:
