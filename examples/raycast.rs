@@ -1,13 +1,13 @@
-//! Ray-cast throughput of neumann's aggregate (closest hit with its surface interaction, and
-//! any hit) on rays read from files, for `tools/raycast_compare.py`, which writes the rays and
-//! times Mitsuba (Embree) on the same ones.
+//! Ray-cast throughput of neumann's aggregate (closest hit with its surface interaction, closest
+//! hit without it, and any hit) on rays read from files, for `tools/raycast_compare.py`, which
+//! writes the rays and times Mitsuba (Embree) on the same ones.
 //!
 //! ```text
 //! cargo run --release --example raycast -- SCENE.json RAYS.bin [RAYS.bin ...]
 //! ```
 //! A ray file is little-endian f32 `ox oy oz dx dy dz` per ray. Each line printed is
-//! `raycast <file> <intersect|occluded> <Mrays/s> <hits>`: the best of 4 passes over all rays,
-//! on the rayon pool (`RAYON_NUM_THREADS`, default all cores), `t_max` = ∞.
+//! `raycast <file> <intersect|preliminary|occluded> <Mrays/s> <hits>`: the best of 4 passes over
+//! all rays, on the rayon pool (`RAYON_NUM_THREADS`, default all cores), `t_max` = ∞.
 
 use neumann::geometry::{Ray, Vec3};
 use rayon::prelude::*;
@@ -46,7 +46,7 @@ fn main() {
             .chunks_exact(6)
             .map(|c| Ray::new(Vec3::new(c[0], c[1], c[2]), Vec3::new(c[3], c[4], c[5])))
             .collect();
-        for shadow in [false, true] {
+        for kind in ["intersect", "preliminary", "occluded"] {
             let mut best = f64::INFINITY;
             let mut hits = 0;
             for _ in 0..4 {
@@ -56,10 +56,13 @@ fn main() {
                     .map(|c| {
                         c.iter()
                             .filter(|r| {
-                                if shadow {
-                                    scene.aggregate.occluded(r, f32::INFINITY)
-                                } else {
-                                    scene.aggregate.intersect(r, f32::INFINITY).is_some()
+                                let agg = &scene.aggregate;
+                                match kind {
+                                    "intersect" => agg.intersect(r, f32::INFINITY).is_some(),
+                                    "preliminary" => {
+                                        agg.intersect_preliminary(r, f32::INFINITY).is_some()
+                                    }
+                                    _ => agg.occluded(r, f32::INFINITY),
                                 }
                             })
                             .count()
@@ -67,7 +70,6 @@ fn main() {
                     .sum();
                 best = best.min(t0.elapsed().as_secs_f64());
             }
-            let kind = if shadow { "occluded" } else { "intersect" };
             let mrays = rays.len() as f64 / best / 1e6;
             println!("raycast {f} {kind} {mrays:.2} {hits}");
         }

@@ -14,8 +14,8 @@ rays in one packet), neumann one ray at a time on its rayon pool; both on every 
 each time the best of 3 launches after a first one (Mitsuba's JIT). Mitsuba's `preliminary` is
 `ray_intersect_preliminary` (distance and primitive, no surface interaction), `full`
 `ray_intersect` with the position, normals, uv and distance evaluated (what neumann's
-`intersect` computes), `test` `ray_test` (neumann's `occluded`). The hit counts of the two
-must agree (to a ray or so: rays that graze an edge).
+`intersect` computes; neumann's `preliminary` is without them), `test` `ray_test` (neumann's
+`occluded`). The hit counts of the two must agree (to a ray or so: rays that graze an edge).
 """
 from __future__ import annotations
 
