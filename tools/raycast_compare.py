@@ -10,8 +10,8 @@ Two sets of 2^24 rays (seeded): `incoherent`, origins uniform in the bounds of t
 with the most primitives (a mesh, when there is one) and directions uniform on the sphere;
 `primary`, Mitsuba's sensor's rays through uniform film positions, in random order. Mitsuba
 traces each set as one launch (its LLVM backend runs 16 or 8 rays per SIMD packet, consecutive
-rays in one packet), neumann one ray at a time on its rayon pool; both on every core, `t_max` ∞,
-each time the best of 3 launches after a first one (Mitsuba's JIT). Mitsuba's `preliminary` is
+rays in one packet), neumann one ray at a time on its rayon pool; both on every core, `t_max` ∞;
+Mitsuba's time the best of 3 launches after a first one (its JIT), neumann's the best of 4 passes. Mitsuba's `preliminary` is
 `ray_intersect_preliminary` (distance and primitive, no surface interaction), `full`
 `ray_intersect` with the position, normals, uv and distance evaluated (what neumann's
 `intersect` computes; neumann's `preliminary` is without them), `test` `ray_test` (neumann's
