@@ -46,27 +46,23 @@ fn main() {
             .chunks_exact(6)
             .map(|c| Ray::new(Vec3::new(c[0], c[1], c[2]), Vec3::new(c[3], c[4], c[5])))
             .collect();
-        for kind in ["intersect", "preliminary", "occluded"] {
+        // Each query as a plain function, chosen once per pass rather than per ray.
+        type Query = fn(&neumann::accel::Aggregate, &Ray) -> bool;
+        let queries: [(&str, Query); 3] = [
+            ("intersect", |a, r| a.intersect(r, f32::INFINITY).is_some()),
+            ("preliminary", |a, r| {
+                a.intersect_preliminary(r, f32::INFINITY).is_some()
+            }),
+            ("occluded", |a, r| a.occluded(r, f32::INFINITY)),
+        ];
+        for (kind, query) in queries {
             let mut best = f64::INFINITY;
             let mut hits = 0;
             for _ in 0..4 {
                 let t0 = Instant::now();
                 hits = rays
                     .par_chunks(4096)
-                    .map(|c| {
-                        c.iter()
-                            .filter(|r| {
-                                let agg = &scene.aggregate;
-                                match kind {
-                                    "intersect" => agg.intersect(r, f32::INFINITY).is_some(),
-                                    "preliminary" => {
-                                        agg.intersect_preliminary(r, f32::INFINITY).is_some()
-                                    }
-                                    _ => agg.occluded(r, f32::INFINITY),
-                                }
-                            })
-                            .count()
-                    })
+                    .map(|c| c.iter().filter(|r| query(&scene.aggregate, r)).count())
                     .sum();
                 best = best.min(t0.elapsed().as_secs_f64());
             }
