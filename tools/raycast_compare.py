@@ -39,6 +39,8 @@ def main(argv=None) -> int:
     ap.add_argument("--neumann-example", default=str(REPO / "target/release/examples/raycast"))
     ap.add_argument("--neumann", default=str(REPO / "target/release/neumann"),
                     help="the neumann binary the scene converter asks for scene facts")
+    ap.add_argument("--keep-rays", type=Path, metavar="DIR",
+                    help="write the ray files into DIR and keep them (to rerun the example alone)")
     a = ap.parse_args(argv)
     if not Path(a.neumann_example).exists():
         raise SystemExit(f"raycast_compare: {a.neumann_example} not found "
@@ -51,7 +53,9 @@ def main(argv=None) -> int:
     scene = mi.load_dict(conv.dict())
     rng = np.random.default_rng(7)
     n = a.rays
-    tmp = Path(tempfile.mkdtemp(prefix="neumann_raycast_"))
+    if a.keep_rays:
+        a.keep_rays.mkdir(parents=True, exist_ok=True)
+    tmp = a.keep_rays or Path(tempfile.mkdtemp(prefix="neumann_raycast_"))
     files = []
     for kind in ("incoherent", "primary"):
         if kind == "incoherent":
@@ -96,9 +100,10 @@ def main(argv=None) -> int:
     for line in out.stdout.splitlines():
         _, f, what, mrays, hits = line.split()
         print(f"neumann {Path(f).stem:10s} {what:11s} {float(mrays):8.2f} Mrays/s  hits {hits}")
-    for f in files:
-        f.unlink()
-    tmp.rmdir()
+    if not a.keep_rays:
+        for f in files:
+            f.unlink()
+        tmp.rmdir()
     return 0
 
 
