@@ -12,7 +12,8 @@
 //! * GGX visible normals: Heitz 2018, "Sampling the GGX Distribution of Visible Normals" (JCGT 7(4)).
 //!   Beckmann visible normals: Heitz & d'Eon 2014 (stretch, sample the slope for α = 1, unstretch)
 //!   with the slope CDF inverted by Newton's method in the erf domain (Jakob 2014, "An Improved
-//!   Visible Normal Sampling Routine for the Beckmann Distribution").
+//!   Visible Normal Sampling Routine for the Beckmann Distribution"), from a guess interpolated
+//!   in a table of roots.
 
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -226,9 +227,18 @@ impl Microfacet {
 /// (variance ½) and x̃ has the unnormalised CDF, in terms of X = erf(x̃),
 /// `C(X) = 1 + X + tan θi/√π · exp(−erfinv(X)²)` on X ∈ [−1, erf(cot θi)], which is increasing
 /// and concave (C'(X) = 1 − x̃ tan θi). Newton's method on a concave increasing function lands
-/// left of the root after one step and then converges monotonically.
+/// left of the root after one step and then converges monotonically, from the guess of
+/// [`beckmann_guess`].
 fn beckmann_visible_slope_11(cos_theta_i: f32, u: Vec2) -> Vec2 {
     let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
+    let x = beckmann_newton(cos_theta_i, u.x, beckmann_guess(cos_theta_i, u.x), 5, 1e-5);
+    Vec2::new(erfinv(x), erfinv(2.0 * u.y - 1.0))
+}
+
+/// The root X of `C(X) = u · C(x_max)` (see [`beckmann_visible_slope_11`]) by Newton's method
+/// from `x`: at most `steps` steps, stopping after one shorter than `tol`.
+#[inline]
+fn beckmann_newton(cos_theta_i: f32, u: f32, mut x: f32, steps: u32, tol: f32) -> f32 {
     let sin_theta_i = (1.0 - cos_theta_i * cos_theta_i).max(0.0).sqrt();
     let tan_theta_i = sin_theta_i / cos_theta_i;
     let cot_theta_i = cos_theta_i / sin_theta_i;
@@ -240,13 +250,9 @@ fn beckmann_visible_slope_11(cos_theta_i: f32, u: Vec2) -> Vec2 {
     } else {
         0.0
     };
-    let target = u.x * (1.0 + x_max + tail);
-    // Initial guess: the exact inverse at θi = π/2 (C ∝ exp(−x̃²), x̃ < 0), mapped onto [−1, x_max].
-    let mut x = x_max - (x_max + 1.0) * erf((-u.x.ln()).sqrt());
+    let target = u * (1.0 + x_max + tail);
     const X_MIN: f32 = -1.0 + 1e-7;
-    // From this guess three steps reach 5e-5 in X and four f32 resolution (≤ 7e-7) for every θi;
-    // stop once a step is below 1e-5.
-    for _ in 0..5 {
+    for _ in 0..steps {
         x = x.clamp(X_MIN, x_max);
         let s = erfinv(x);
         let value = 1.0 + x + c * (-s * s).exp() - target;
@@ -256,12 +262,84 @@ fn beckmann_visible_slope_11(cos_theta_i: f32, u: Vec2) -> Vec2 {
         }
         let step = value / deriv;
         x -= step;
-        if step.abs() < 1e-5 {
+        if step.abs() < tol {
             break;
         }
     }
-    x = x.clamp(X_MIN, x_max);
-    Vec2::new(erfinv(x), erfinv(2.0 * u.y - 1.0))
+    x.clamp(X_MIN, x_max)
+}
+
+/// The inverse at θi = π/2 (C ∝ exp(−x̃²), x̃ < 0) mapped onto [−1, x_max]: a guess for any θi,
+/// from which three Newton steps reach 5e-5 in X and four f32 resolution (the table's entries
+/// are computed from it).
+fn beckmann_grazing_guess(cos_theta_i: f32, u: f32) -> f32 {
+    let sin_theta_i = (1.0 - cos_theta_i * cos_theta_i).max(0.0).sqrt();
+    let x_max = erf(cos_theta_i / sin_theta_i);
+    x_max - (x_max + 1.0) * erf((-u.ln()).sqrt())
+}
+
+/// Whether [`beckmann_guess`] interpolates its table at (cos θi, u).
+#[inline]
+fn guess_from_table(cos_theta_i: f32, u: f32) -> bool {
+    const T1: f32 = 1.0 / (GUESS_T - 1) as f32;
+    guess_row(cos_theta_i) <= 1.0 - 1.0 / (GUESS_ROWS - 1) as f32 && u <= 1.0 - T1 * T1
+}
+
+/// The table's row coordinate of θi, tan θi / (1 + tan θi) = sin θi / (sin θi + cos θi) ∈ [0, 1]:
+/// the root is close to linear in tan θi at normal incidence and in cos θi at grazing ones, as
+/// this is.
+#[inline]
+fn guess_row(cos_theta_i: f32) -> f32 {
+    let c = cos_theta_i.clamp(0.0, 1.0);
+    let s = (1.0 - c * c).max(0.0).sqrt();
+    s / (s + c)
+}
+
+/// Rows of [`beckmann_guess`]'s table ([`guess_row`] from 0 to 1).
+const GUESS_ROWS: usize = 33;
+/// Columns (√(1 − u) from 0 to 1: X behaves as x_max − k√(1 − u) near u = 1, so it is close to
+/// linear in this coordinate there).
+const GUESS_T: usize = 65;
+
+/// The root of [`beckmann_newton`] interpolated bilinearly in a table of exact roots over
+/// ([`guess_row`] of θi, √(1 − u)): within ~1e-3 of it, so that about two Newton steps reach
+/// the tolerance (3.1 on average from the grazing-angle guess, up to 4; tested). A path's
+/// Beckmann samples took a fifth of features_lens's time, most of it in those steps' `erfinv`
+/// and `exp`. Only a guess: the steps after it decide the root, so the table changes no
+/// density.
+fn beckmann_guess(cos_theta_i: f32, u: f32) -> f32 {
+    // Near grazing angles (the table's last row interval) and for u near 1 (its first column
+    // interval) the grazing guess does better: it is exact in the limit θi → π/2, and starts
+    // closer where C' vanishes at the root and Newton's steps shrink only linearly.
+    if !guess_from_table(cos_theta_i, u) {
+        return beckmann_grazing_guess(cos_theta_i, u);
+    }
+    static TABLE: std::sync::OnceLock<Box<[[f32; GUESS_T]; GUESS_ROWS]>> =
+        std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let mut t = Box::new([[0.0f32; GUESS_T]; GUESS_ROWS]);
+        for (i, row) in t.iter_mut().enumerate() {
+            // Row r: tan θi = r / (1 − r). The last row, θi = π/2, is never interpolated (see
+            // `guess_from_table`).
+            let r = i as f32 / (GUESS_ROWS - 1) as f32;
+            let c = ((1.0 - r) / ((1.0 - r) * (1.0 - r) + r * r).sqrt()).max(1e-6);
+            for (k, x) in row.iter_mut().enumerate() {
+                let tk = k as f32 / (GUESS_T - 1) as f32;
+                let u = (1.0 - tk * tk).clamp(1e-6, 1.0 - 1e-6);
+                *x = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 50, 1e-7);
+            }
+        }
+        t
+    });
+    let fi = (guess_row(cos_theta_i) * (GUESS_ROWS - 1) as f32).min((GUESS_ROWS - 1) as f32);
+    let fk = ((1.0 - u).max(0.0).sqrt() * (GUESS_T - 1) as f32).min((GUESS_T - 1) as f32);
+    let (i0, k0) = (
+        (fi as usize).min(GUESS_ROWS - 2),
+        (fk as usize).min(GUESS_T - 2),
+    );
+    let (a, b) = (fi - i0 as f32, fk - k0 as f32);
+    let row = |i: usize| table[i][k0] * (1.0 - b) + table[i][k0 + 1] * b;
+    row(i0) * (1.0 - a) + row(i0 + 1) * a
 }
 
 /// Complementary error function, fractional error < 1.2e-7 everywhere (the Chebyshev fit
@@ -456,5 +534,58 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn beckmann_guess_is_near_the_root_so_few_newton_steps_follow() {
+        // The table's guess against the root reached from the grazing guess with many steps, at
+        // random angles and numbers (the ends of u included): within 2e-3, the sampler's steps
+        // from it at least as close to that root as the old guess's, and about two on average.
+        let mut rng = Rng::from_u64(11);
+        let (mut worst, mut steps) = (0.0f32, 0u32);
+        let n = 20_000;
+        for i in 0..n {
+            let c = match i % 100 {
+                0 => 1e-4,
+                1 => 1.0,
+                _ => rng.next_1d().max(1e-4),
+            };
+            let u = match i % 50 {
+                0 => 1e-6,
+                1 => 1.0 - 1e-6,
+                _ => rng.next_1d().clamp(1e-6, 1.0 - 1e-6),
+            };
+            let root = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 50, 1e-7);
+            let guess = beckmann_guess(c, u);
+            if guess_from_table(c, u) {
+                worst = worst.max((guess - root).abs());
+            }
+            let mut x = guess;
+            for k in 1..=5 {
+                let next = beckmann_newton(c, u, x, 1, 0.0);
+                let done = (next - x).abs() < 1e-5;
+                x = next;
+                if done || k == 5 {
+                    steps += k;
+                    break;
+                }
+            }
+            // As close to the root as the steps from the grazing guess got, within the stopping
+            // rule's own tolerance (a step under 1e-5: near u = 1, where C' vanishes at the
+            // root, Newton's steps shrink only linearly and either start may stop that short).
+            let x = beckmann_newton(c, u, guess, 5, 1e-5);
+            let old = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 5, 1e-5);
+            assert!(
+                (x - root).abs() <= (old - root).abs() + 1e-5,
+                "cos {c} u {u}: {x} against {root} (from the grazing guess {old})"
+            );
+        }
+        assert!(worst < 2e-3, "guess off by {worst}");
+        // 1.97 here; 3.08 from the grazing guess on the same numbers.
+        assert!(
+            steps as f32 / (n as f32) < 2.2,
+            "{} steps a sample",
+            steps as f32 / n as f32
+        );
     }
 }
