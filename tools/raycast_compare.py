@@ -11,11 +11,11 @@ with the most primitives (a mesh, when there is one) and directions uniform on t
 `primary`, Mitsuba's sensor's rays through uniform film positions, in random order. Mitsuba
 traces each set as one launch (its LLVM backend runs 16 or 8 rays per SIMD packet, consecutive
 rays in one packet), neumann one ray at a time on its rayon pool; both on every core, `t_max` ∞;
-Mitsuba's time the best of 3 launches after a first one (its JIT), neumann's the best of 4 passes. Mitsuba's `preliminary` is
-`ray_intersect_preliminary` (distance and primitive, no surface interaction), `full`
-`ray_intersect` with the position, normals, uv and distance evaluated (what neumann's
-`intersect` computes; neumann's `preliminary` is without them), `test` `ray_test` (neumann's
-`occluded`). The hit counts of the two must agree (to a ray or so: rays that graze an edge).
+Mitsuba's time the best of 3 launches after a first one (its JIT), neumann's the best of 4
+passes. Mitsuba's `preliminary` is `ray_intersect_preliminary` (distance and primitive, no
+surface interaction), `full` `ray_intersect` with the position, normals, uv and distance
+evaluated (what neumann's `intersect` computes; neumann's `preliminary` is without them), `test`
+`ray_test` (neumann's `occluded`). The hit counts of the two must agree (to a ray or so: rays that graze an edge).
 """
 from __future__ import annotations
 

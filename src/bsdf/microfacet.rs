@@ -228,119 +228,140 @@ impl Microfacet {
 /// `C(X) = 1 + X + tan θi/√π · exp(−erfinv(X)²)` on X ∈ [−1, erf(cot θi)], which is increasing
 /// and concave (C'(X) = 1 − x̃ tan θi). Newton's method on a concave increasing function lands
 /// left of the root after one step and then converges monotonically, from the guess of
-/// [`beckmann_guess`].
+/// [`SlopeCdf::guess`].
 fn beckmann_visible_slope_11(cos_theta_i: f32, u: Vec2) -> Vec2 {
     let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
-    let x = beckmann_newton(cos_theta_i, u.x, beckmann_guess(cos_theta_i, u.x), 5, 1e-5);
+    let cdf = SlopeCdf::new(cos_theta_i);
+    let x = cdf.newton(u.x, cdf.guess(u.x), 5, 1e-5);
     Vec2::new(erfinv(x), erfinv(2.0 * u.y - 1.0))
 }
 
-/// The root X of `C(X) = u · C(x_max)` (see [`beckmann_visible_slope_11`]) by Newton's method
-/// from `x`: at most `steps` steps, stopping after one shorter than `tol`.
-#[inline]
-fn beckmann_newton(cos_theta_i: f32, u: f32, mut x: f32, steps: u32, tol: f32) -> f32 {
-    let sin_theta_i = (1.0 - cos_theta_i * cos_theta_i).max(0.0).sqrt();
-    let tan_theta_i = sin_theta_i / cos_theta_i;
-    let cot_theta_i = cos_theta_i / sin_theta_i;
-    let c = INV_SQRT_PI * tan_theta_i;
-    let x_max = erf(cot_theta_i);
-    // C at the upper end: 1 + erf(cot) + tan/√π · exp(−cot²) (the product is 0 at normal incidence).
-    let tail = if sin_theta_i > 0.0 {
-        c * exp_or_zero(-cot_theta_i * cot_theta_i)
-    } else {
-        0.0
-    };
-    let target = u * (1.0 + x_max + tail);
-    const X_MIN: f32 = -1.0 + 1e-7;
-    for _ in 0..steps {
-        x = x.clamp(X_MIN, x_max);
-        let s = erfinv(x);
-        let value = 1.0 + x + c * (-s * s).exp() - target;
-        let deriv = 1.0 - s * tan_theta_i;
-        if deriv <= 0.0 {
-            break;
-        }
-        let step = value / deriv;
-        x -= step;
-        if step.abs() < tol {
-            break;
+/// What the slope CDF of [`beckmann_visible_slope_11`] needs of θi, computed once per sample
+/// for the guess and the Newton steps alike.
+struct SlopeCdf {
+    tan_theta_i: f32,
+    /// tan θi / √π.
+    c: f32,
+    /// erf(cot θi), the upper end of X.
+    x_max: f32,
+    /// C(x_max) = 1 + erf(cot θi) + tan θi/√π · exp(−cot² θi).
+    total: f32,
+    /// The guess table's row coordinate, tan θi / (1 + tan θi) = sin θi / (sin θi + cos θi)
+    /// ∈ [0, 1]: the root is close to linear in tan θi at normal incidence and in cos θi at
+    /// grazing ones, as this is.
+    row: f32,
+}
+
+impl SlopeCdf {
+    #[inline]
+    fn new(cos_theta_i: f32) -> Self {
+        let sin_theta_i = (1.0 - cos_theta_i * cos_theta_i).max(0.0).sqrt();
+        let tan_theta_i = sin_theta_i / cos_theta_i;
+        let cot_theta_i = cos_theta_i / sin_theta_i;
+        let c = INV_SQRT_PI * tan_theta_i;
+        let x_max = erf(cot_theta_i);
+        // The product is 0 at normal incidence.
+        let tail = if sin_theta_i > 0.0 {
+            c * exp_or_zero(-cot_theta_i * cot_theta_i)
+        } else {
+            0.0
+        };
+        SlopeCdf {
+            tan_theta_i,
+            c,
+            x_max,
+            total: 1.0 + x_max + tail,
+            row: sin_theta_i / (sin_theta_i + cos_theta_i.clamp(0.0, 1.0)),
         }
     }
-    x.clamp(X_MIN, x_max)
+
+    /// The root X of `C(X) = u · C(x_max)` by Newton's method from `x`: at most `steps`
+    /// steps, stopping after one shorter than `tol`.
+    #[inline]
+    fn newton(&self, u: f32, mut x: f32, steps: u32, tol: f32) -> f32 {
+        let target = u * self.total;
+        const X_MIN: f32 = -1.0 + 1e-7;
+        for _ in 0..steps {
+            x = x.clamp(X_MIN, self.x_max);
+            let s = erfinv(x);
+            let value = 1.0 + x + self.c * (-s * s).exp() - target;
+            let deriv = 1.0 - s * self.tan_theta_i;
+            if deriv <= 0.0 {
+                break;
+            }
+            let step = value / deriv;
+            x -= step;
+            if step.abs() < tol {
+                break;
+            }
+        }
+        x.clamp(X_MIN, self.x_max)
+    }
+
+    /// The inverse at θi = π/2 (C ∝ exp(−x̃²), x̃ < 0) mapped onto [−1, x_max]: a guess for any
+    /// θi, from which three Newton steps reach 5e-5 in X and four f32 resolution (the table's
+    /// entries are computed from it).
+    #[inline]
+    fn grazing_guess(&self, u: f32) -> f32 {
+        self.x_max - (self.x_max + 1.0) * erf((-u.ln()).sqrt())
+    }
+
+    /// Whether [`SlopeCdf::guess`] interpolates its table at `u`.
+    #[inline]
+    fn guess_from_table(&self, u: f32) -> bool {
+        const T1: f32 = 1.0 / (GUESS_T - 1) as f32;
+        self.row <= 1.0 - 1.0 / (GUESS_ROWS - 1) as f32 && u <= 1.0 - T1 * T1
+    }
+
+    /// The root of [`SlopeCdf::newton`] interpolated bilinearly in a table of exact roots over
+    /// (`row`, √(1 − u)): within ~1e-3 of it, so that about two Newton steps reach the
+    /// tolerance (3.1 on average from the grazing-angle guess, up to 4; tested). A path's
+    /// Beckmann samples took a fifth of features_lens's time, most of it in those steps'
+    /// `erfinv` and `exp`. Only a guess: the steps after it decide the root, so the table
+    /// changes no density.
+    fn guess(&self, u: f32) -> f32 {
+        // Near grazing angles (the table's last row interval) and for u near 1 (its first
+        // column interval) the grazing guess does better: it is exact in the limit θi → π/2,
+        // and starts closer where C' vanishes at the root and Newton's steps shrink only
+        // linearly.
+        if !self.guess_from_table(u) {
+            return self.grazing_guess(u);
+        }
+        static TABLE: std::sync::OnceLock<Box<[[f32; GUESS_T]; GUESS_ROWS]>> =
+            std::sync::OnceLock::new();
+        let table = TABLE.get_or_init(|| {
+            let mut t = Box::new([[0.0f32; GUESS_T]; GUESS_ROWS]);
+            for (i, row) in t.iter_mut().enumerate() {
+                // Row r: tan θi = r / (1 − r). The last row, θi = π/2, is never interpolated
+                // (see `guess_from_table`).
+                let r = i as f32 / (GUESS_ROWS - 1) as f32;
+                let cdf =
+                    SlopeCdf::new(((1.0 - r) / ((1.0 - r) * (1.0 - r) + r * r).sqrt()).max(1e-6));
+                for (k, x) in row.iter_mut().enumerate() {
+                    let tk = k as f32 / (GUESS_T - 1) as f32;
+                    let u = (1.0 - tk * tk).clamp(1e-6, 1.0 - 1e-6);
+                    *x = cdf.newton(u, cdf.grazing_guess(u), 50, 1e-7);
+                }
+            }
+            t
+        });
+        let fi = (self.row * (GUESS_ROWS - 1) as f32).min((GUESS_ROWS - 1) as f32);
+        let fk = ((1.0 - u).max(0.0).sqrt() * (GUESS_T - 1) as f32).min((GUESS_T - 1) as f32);
+        let (i0, k0) = (
+            (fi as usize).min(GUESS_ROWS - 2),
+            (fk as usize).min(GUESS_T - 2),
+        );
+        let (a, b) = (fi - i0 as f32, fk - k0 as f32);
+        let row = |i: usize| table[i][k0] * (1.0 - b) + table[i][k0 + 1] * b;
+        row(i0) * (1.0 - a) + row(i0 + 1) * a
+    }
 }
 
-/// The inverse at θi = π/2 (C ∝ exp(−x̃²), x̃ < 0) mapped onto [−1, x_max]: a guess for any θi,
-/// from which three Newton steps reach 5e-5 in X and four f32 resolution (the table's entries
-/// are computed from it).
-fn beckmann_grazing_guess(cos_theta_i: f32, u: f32) -> f32 {
-    let sin_theta_i = (1.0 - cos_theta_i * cos_theta_i).max(0.0).sqrt();
-    let x_max = erf(cos_theta_i / sin_theta_i);
-    x_max - (x_max + 1.0) * erf((-u.ln()).sqrt())
-}
-
-/// Whether [`beckmann_guess`] interpolates its table at (cos θi, u).
-#[inline]
-fn guess_from_table(cos_theta_i: f32, u: f32) -> bool {
-    const T1: f32 = 1.0 / (GUESS_T - 1) as f32;
-    guess_row(cos_theta_i) <= 1.0 - 1.0 / (GUESS_ROWS - 1) as f32 && u <= 1.0 - T1 * T1
-}
-
-/// The table's row coordinate of θi, tan θi / (1 + tan θi) = sin θi / (sin θi + cos θi) ∈ [0, 1]:
-/// the root is close to linear in tan θi at normal incidence and in cos θi at grazing ones, as
-/// this is.
-#[inline]
-fn guess_row(cos_theta_i: f32) -> f32 {
-    let c = cos_theta_i.clamp(0.0, 1.0);
-    let s = (1.0 - c * c).max(0.0).sqrt();
-    s / (s + c)
-}
-
-/// Rows of [`beckmann_guess`]'s table ([`guess_row`] from 0 to 1).
+/// Rows of [`SlopeCdf::guess`]'s table (`SlopeCdf::row` from 0 to 1).
 const GUESS_ROWS: usize = 33;
 /// Columns (√(1 − u) from 0 to 1: X behaves as x_max − k√(1 − u) near u = 1, so it is close to
 /// linear in this coordinate there).
 const GUESS_T: usize = 65;
-
-/// The root of [`beckmann_newton`] interpolated bilinearly in a table of exact roots over
-/// ([`guess_row`] of θi, √(1 − u)): within ~1e-3 of it, so that about two Newton steps reach
-/// the tolerance (3.1 on average from the grazing-angle guess, up to 4; tested). A path's
-/// Beckmann samples took a fifth of features_lens's time, most of it in those steps' `erfinv`
-/// and `exp`. Only a guess: the steps after it decide the root, so the table changes no
-/// density.
-fn beckmann_guess(cos_theta_i: f32, u: f32) -> f32 {
-    // Near grazing angles (the table's last row interval) and for u near 1 (its first column
-    // interval) the grazing guess does better: it is exact in the limit θi → π/2, and starts
-    // closer where C' vanishes at the root and Newton's steps shrink only linearly.
-    if !guess_from_table(cos_theta_i, u) {
-        return beckmann_grazing_guess(cos_theta_i, u);
-    }
-    static TABLE: std::sync::OnceLock<Box<[[f32; GUESS_T]; GUESS_ROWS]>> =
-        std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        let mut t = Box::new([[0.0f32; GUESS_T]; GUESS_ROWS]);
-        for (i, row) in t.iter_mut().enumerate() {
-            // Row r: tan θi = r / (1 − r). The last row, θi = π/2, is never interpolated (see
-            // `guess_from_table`).
-            let r = i as f32 / (GUESS_ROWS - 1) as f32;
-            let c = ((1.0 - r) / ((1.0 - r) * (1.0 - r) + r * r).sqrt()).max(1e-6);
-            for (k, x) in row.iter_mut().enumerate() {
-                let tk = k as f32 / (GUESS_T - 1) as f32;
-                let u = (1.0 - tk * tk).clamp(1e-6, 1.0 - 1e-6);
-                *x = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 50, 1e-7);
-            }
-        }
-        t
-    });
-    let fi = (guess_row(cos_theta_i) * (GUESS_ROWS - 1) as f32).min((GUESS_ROWS - 1) as f32);
-    let fk = ((1.0 - u).max(0.0).sqrt() * (GUESS_T - 1) as f32).min((GUESS_T - 1) as f32);
-    let (i0, k0) = (
-        (fi as usize).min(GUESS_ROWS - 2),
-        (fk as usize).min(GUESS_T - 2),
-    );
-    let (a, b) = (fi - i0 as f32, fk - k0 as f32);
-    let row = |i: usize| table[i][k0] * (1.0 - b) + table[i][k0 + 1] * b;
-    row(i0) * (1.0 - a) + row(i0 + 1) * a
-}
 
 /// Complementary error function, fractional error < 1.2e-7 everywhere (the Chebyshev fit
 /// `erfcc` of Numerical Recipes, §6.2).
@@ -555,14 +576,15 @@ mod tests {
                 1 => 1.0 - 1e-6,
                 _ => rng.next_1d().clamp(1e-6, 1.0 - 1e-6),
             };
-            let root = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 50, 1e-7);
-            let guess = beckmann_guess(c, u);
-            if guess_from_table(c, u) {
+            let cdf = SlopeCdf::new(c);
+            let root = cdf.newton(u, cdf.grazing_guess(u), 50, 1e-7);
+            let guess = cdf.guess(u);
+            if cdf.guess_from_table(u) {
                 worst = worst.max((guess - root).abs());
             }
             let mut x = guess;
             for k in 1..=5 {
-                let next = beckmann_newton(c, u, x, 1, 0.0);
+                let next = cdf.newton(u, x, 1, 0.0);
                 let done = (next - x).abs() < 1e-5;
                 x = next;
                 if done || k == 5 {
@@ -573,8 +595,8 @@ mod tests {
             // As close to the root as the steps from the grazing guess got, within the stopping
             // rule's own tolerance (a step under 1e-5: near u = 1, where C' vanishes at the
             // root, Newton's steps shrink only linearly and either start may stop that short).
-            let x = beckmann_newton(c, u, guess, 5, 1e-5);
-            let old = beckmann_newton(c, u, beckmann_grazing_guess(c, u), 5, 1e-5);
+            let x = cdf.newton(u, guess, 5, 1e-5);
+            let old = cdf.newton(u, cdf.grazing_guess(u), 5, 1e-5);
             assert!(
                 (x - root).abs() <= (old - root).abs() + 1e-5,
                 "cos {c} u {u}: {x} against {root} (from the grazing guess {old})"
