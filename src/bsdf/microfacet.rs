@@ -298,6 +298,12 @@ impl SlopeCdf {
         x.clamp(X_MIN, self.x_max)
     }
 
+    /// The root to f32 resolution: Newton's method from the grazing guess until a step is under
+    /// 1e-7 (what the guess table holds, and what its test measures guesses against).
+    fn root(&self, u: f32) -> f32 {
+        self.newton(u, self.grazing_guess(u), 50, 1e-7)
+    }
+
     /// The inverse at θi = π/2 (C ∝ exp(−x̃²), x̃ < 0) mapped onto [−1, x_max]: a guess for any
     /// θi, from which three Newton steps reach 5e-5 in X and four f32 resolution (the table's
     /// entries are computed from it).
@@ -340,7 +346,7 @@ impl SlopeCdf {
                 for (k, x) in row.iter_mut().enumerate() {
                     let tk = k as f32 / (GUESS_T - 1) as f32;
                     let u = (1.0 - tk * tk).clamp(1e-6, 1.0 - 1e-6);
-                    *x = cdf.newton(u, cdf.grazing_guess(u), 50, 1e-7);
+                    *x = cdf.root(u);
                 }
             }
             t
@@ -577,7 +583,7 @@ mod tests {
                 _ => rng.next_1d().clamp(1e-6, 1.0 - 1e-6),
             };
             let cdf = SlopeCdf::new(c);
-            let root = cdf.newton(u, cdf.grazing_guess(u), 50, 1e-7);
+            let root = cdf.root(u);
             let guess = cdf.guess(u);
             if cdf.guess_from_table(u) {
                 worst = worst.max((guess - root).abs());
