@@ -18,7 +18,10 @@ in turn (renderers interleaved, point by point, so machine drift hits both alike
   both cores busy only for launches of ≳ 16 M paths; below that a launch measures its overhead. So
   the time of a point with W·H·S < 16 M is measured on one launch of S' = ⌈16 M / (W·H)⌉ spp and
   scaled by S/S' (the throughput a large launch reaches), while its relMSE comes from its own
-  S-spp render; the CSV marks such points `scaled`.
+  S-spp render; the CSV marks such points `scaled`. S and S' are the counts Mitsuba really
+  rendered, which its sampler reports: `stratified`, `multijitter` and `ldsampler` round some
+  counts up (`ldsampler` 1 or 2 → 4, 219 → 256; `stratified` 2 → 4, 219 → 225; `multijitter`
+  219 → 224), so a rung a sampler rounds is left out for it, and S' is the launch's real count.
 * relMSE of each image against the committed reference (`neumann compare`'s definition, mean
   over pixels of (a−b)²/(b²+0.01), averaged over R, G, B), and the reference's own noise floor
   mean(var/(ref²+0.01)) (a render cannot measure below it).
@@ -147,11 +150,16 @@ class Bench:
         scene = self.mi.load_dict(d)
         return scene, time.perf_counter() - t0
 
-    def mitsuba_render(self, scene, spp: int, seed: int) -> tuple[np.ndarray, float]:
+    def mitsuba_render(self, scene, spp: int, seed: int) -> tuple[np.ndarray, float, int]:
+        """The image, its seconds and the spp it really has: `stratified` and `ldsampler` round
+        a count up to a square (`ldsampler` to a power-of-two square: 2 → 4, 219 → 225 and 256),
+        `multijitter` to a product of near-square factors (219 → 224), and only say so in a log
+        warning; the sampler reports the count it rendered."""
         t0 = time.perf_counter()
         img = self.mi.render(scene, spp=spp, seed=seed)
         arr = np.array(img, dtype=np.float64)  # forces evaluation
-        return arr, time.perf_counter() - t0
+        dt = time.perf_counter() - t0
+        return arr, dt, int(scene.sensors()[0].sampler().sample_count())
 
 
 def interp_time(points: list[tuple[float, float]], target: float) -> float | None:
@@ -293,7 +301,7 @@ def main(argv=None) -> int:
             used = sorted({r["sampler"] for r in rows if r["renderer"] == "mitsuba"})
             for s in used if reused else samplers:
                 sc, t_load = bench.mitsuba_scene(conv, s, ladder[0])
-                _, t_first = bench.mitsuba_render(sc, ladder[0], 0)
+                _, t_first, _ = bench.mitsuba_render(sc, ladder[0], 0)
                 jit[s] = t_load + t_first
                 msc[s] = sc
         for spp in ([] if reused else ladder_alone if neumann_only else ladder):
@@ -310,17 +318,26 @@ def main(argv=None) -> int:
                     print(f"{name}: neumann {label} {spp} spp #{rep}: {dt:.2f} s, relMSE {e:.3e}",
                           flush=True)
                 for s in ([] if neumann_only else samplers):
-                    img, t = bench.mitsuba_render(msc[s], spp, SEED_BASE + rep)
+                    img, t, got = bench.mitsuba_render(msc[s], spp, SEED_BASE + rep)
+                    if got != spp:
+                        # A rounded count is another rung's image: timing it as this one's
+                        # would credit the sampler with the extra samples for free.
+                        print(f"{name}: Mitsuba {s} renders {got} spp when asked for {spp}: "
+                              f"point left out", flush=True)
+                        continue
                     note = "one launch"
                     if W * H * spp < BIG_LAUNCH:
                         # Seconds per spp of a launch big enough to fill both cores, measured once
-                        # per sampler and repeat (at the first small point, so still interleaved).
-                        big = math.ceil(BIG_LAUNCH / (W * H))
+                        # per sampler and repeat (at the first small point, so still interleaved),
+                        # per spp the launch really rendered.
                         if (s, rep) not in per_spp:
-                            _, tb = bench.mitsuba_render(msc[s], big, SEED_BASE + 500_000 + rep)
-                            per_spp[(s, rep)] = tb / big
-                        t = per_spp[(s, rep)] * spp
-                        note = f"scaled from a {big}-spp launch"
+                            big = math.ceil(BIG_LAUNCH / (W * H))
+                            _, tb, got_big = bench.mitsuba_render(msc[s], big,
+                                                                  SEED_BASE + 500_000 + rep)
+                            per_spp[(s, rep)] = (tb / got_big, got_big)
+                        rate, got_big = per_spp[(s, rep)]
+                        t = rate * spp
+                        note = f"scaled from a {got_big}-spp launch"
                     e = rel_mse(img, ref)
                     rows.append(dict(scene=name, renderer="mitsuba", sampler=s, spp=spp, repeat=rep,
                                      seconds=f"{t:.4f}", rel_mse=f"{e:.6e}", rays_per_s="", note=note))
