@@ -10,7 +10,11 @@ Each argument is LABEL:BINARY:SCENE, optionally with a fourth field, the --sampl
 pair flips every pair, so neither side always runs first); each run renders SCENE to a scratch
 EXR and reports neumann's own "M paths/s" (render loop only, no scene load or BVH build). Prints
 every pair's ratio B/A of paths/s, their median and their geometric mean with a 95 % interval
-(t distribution over the log-ratios). Examples:
+(t distribution over the log-ratios). Time `cargo build --release` binaries: `cargo test --release`
+leaves its own build at target/release/neumann (dependencies with the dev-dependencies'
+features, so other symbol names than the PGO profile's: 0.84-0.87 of the paths/s of the release
+build on cornell_box and metals); a `cargo build --release` puts the release build back.
+Examples:
 
     # static scenes pay nothing for motion code: the same scene, two builds
     python3 tools/ab_bench.py old:/tmp/old/neumann:scenes/cornell_box.json \\

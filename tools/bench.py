@@ -245,7 +245,8 @@ def main(argv=None) -> int:
                     help="neumann samplers (`render --sampler`; `scene`: the scene's own)")
     ap.add_argument("--threads", type=int, default=None, help="threads for both renderers")
     ap.add_argument("--out", type=Path, default=REPO / "validation" / "bench")
-    ap.add_argument("--neumann", default=str(REPO / "target" / "release" / "neumann"))
+    ap.add_argument("--neumann", default=None,
+                    help="the binary to time (default: target/release/neumann, built first)")
     ap.add_argument("--quick", action="store_true", help="cornell_box, ladder 4,16, 1 repeat, temp dir")
     ap.add_argument("--reuse-csv", action="store_true",
                     help="take a scene's points from its CSV in --out when there is one (a run "
@@ -260,6 +261,13 @@ def main(argv=None) -> int:
     ladder_alone = [int(x) for x in (a.ladder_alone or a.ladder).split(",")]
     samplers = [s for s in a.samplers.split(",") if s]
     n_samplers = [s for s in a.neumann_samplers.split(",") if s]
+    if a.neumann is None:
+        # `cargo test --release` leaves its own build at target/release/neumann: its dependencies
+        # unified with the dev-dependencies' features (glam's `bytemuck`, for obvhs), so other
+        # symbol names, which the PGO profile (trained on `cargo build`'s) does not match. A
+        # `cargo build` puts the release build back (a no-op when it is up to date).
+        subprocess.run(["cargo", "build", "--release", "--bin", "neumann"], cwd=REPO, check=True)
+        a.neumann = str(REPO / "target" / "release" / "neumann")
     if not Path(a.neumann).exists():
         raise SystemExit(f"bench: {a.neumann} not found (cargo build --release)")
     if a.threads:
