@@ -151,10 +151,10 @@ class Bench:
         return scene, time.perf_counter() - t0
 
     def mitsuba_render(self, scene, spp: int, seed: int) -> tuple[np.ndarray, float, int]:
-        """The image, its seconds and the spp it really has: `stratified` and `ldsampler` round
-        a count up to a square (`ldsampler` to a power-of-two square: 2 → 4, 219 → 225 and 256),
-        `multijitter` to a product of near-square factors (219 → 224), and only say so in a log
-        warning; the sampler reports the count it rendered."""
+        """The image, its seconds and the spp it really has: `stratified` rounds a count up to a
+        square (2 → 4, 219 → 225), `ldsampler` to a square that is a power of two (1 or 2 → 4,
+        219 → 256), `multijitter` to a product of near-square factors (219 → 224), each saying so
+        only in a log warning; the sampler reports the count it rendered."""
         t0 = time.perf_counter()
         img = self.mi.render(scene, spp=spp, seed=seed)
         arr = np.array(img, dtype=np.float64)  # forces evaluation

@@ -30,9 +30,9 @@ mkdir -p "$work/raw" "$work/out"
 RUSTC_WRAPPER="" CARGO_TARGET_DIR="$work/target" \
     RUSTFLAGS="-C target-cpu=native -C profile-generate=$work/raw" \
     cargo build --release --bin neumann
-# The build's own instrumented code (build scripts, and proc macros inside rustc) wrote counts
-# too, into the crates it shares with neumann when they had to be recompiled: dropped, so that
-# the profile is the training renders' alone whether the build was fresh or cached.
+# The build's own instrumented code (build scripts, and proc macros run inside rustc) wrote
+# counts too, whenever it ran, that is for whichever crates had to be recompiled: dropped, so
+# that the profile is the training renders' alone whether the build was fresh or cached.
 rm -rf "$work/raw"
 mkdir -p "$work/raw"
 bin="$work/target/release/neumann"
