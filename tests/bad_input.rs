@@ -1455,3 +1455,101 @@ fn numbers_beyond_f64_and_odd_lengths() {
         ],
     );
 }
+
+/// serde's derived readers also take a struct from an array of its field values in declaration
+/// order (`"film": [64, 64]` was a 64×64 film, and a whole scene could be an array). Every
+/// object of every committed scene, at any depth, written as the array of its values must be
+/// refused, naming the file and that object's JSON path.
+#[test]
+fn objects_written_as_arrays() {
+    use serde_json::Value;
+    fn objects(
+        v: &Value,
+        path: &str,
+        out: &mut Vec<(Vec<PathStep>, String)>,
+        at: &mut Vec<PathStep>,
+    ) {
+        match v {
+            Value::Object(m) => {
+                out.push((at.clone(), path.to_string()));
+                for (k, x) in m {
+                    at.push(PathStep::Key(k.clone()));
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    objects(x, &p, out, at);
+                    at.pop();
+                }
+            }
+            Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    at.push(PathStep::Index(i));
+                    objects(x, &format!("{path}[{i}]"), out, at);
+                    at.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut files: Vec<PathBuf> = Vec::new();
+    for dir in ["scenes", "scenes/stress"] {
+        for e in std::fs::read_dir(repo().join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "json") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    assert!(files.len() >= 15, "{files:?}");
+    let mut cases = 0;
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        let doc: Value = serde_json::from_str(&text).unwrap();
+        let mut found = Vec::new();
+        objects(&doc, "", &mut found, &mut Vec::new());
+        for (steps, path) in found {
+            let mut bad = doc.clone();
+            let target = steps.iter().fold(&mut bad, |v, s| match s {
+                PathStep::Key(k) => &mut v[k.as_str()],
+                PathStep::Index(i) => &mut v[*i],
+            });
+            let values: Vec<Value> = target.as_object().unwrap().values().cloned().collect();
+            *target = Value::Array(values);
+            let json = serde_json::to_string(&bad).unwrap();
+            let name = Path::new("as_array.json");
+            let err = match neumann::scene::load_str(&json, name, file.parent().unwrap()) {
+                Ok(_) => panic!("{}: {path:?} as an array was accepted", file.display()),
+                Err(e) => e.to_string(),
+            };
+            assert_eq!(err.lines().count(), 1, "{err}");
+            let at = if path.is_empty() {
+                "as_array.json: ".to_string()
+            } else {
+                format!("as_array.json: {path}")
+            };
+            assert!(err.contains(&at), "{}: {path:?}: {err}", file.display());
+            cases += 1;
+        }
+    }
+    assert!(cases > 300, "{cases} cases");
+    // And through the command line, with its exit code.
+    let j = GOOD.replace(
+        r#""film": { "width": 8, "height": 6 }"#,
+        r#""film": [8, 6]"#,
+    );
+    assert_ne!(j, GOOD);
+    expect_scene_error(
+        "film_array",
+        &j,
+        &["bad.json", "sensor.film", "expected an object"],
+    );
+}
+
+#[derive(Clone)]
+enum PathStep {
+    Key(String),
+    Index(usize),
+}

@@ -11,6 +11,8 @@
 //! `emitter`) declare those once, in a struct of their own, and [`tagged_common!`](crate::tagged_common) reads each
 //! object into that struct and the variant's ([`split_variant`]), with the errors a single
 //! `deny_unknown_fields` struct would give.
+//!
+//! Structs are read from JSON objects only ([`ObjectFields`], [`object_only!`](crate::object_only)).
 
 use serde::de::Error as _;
 use serde_json::{Map, Value};
@@ -151,43 +153,116 @@ where
 /// The field names of a struct that derives `Deserialize` (serde's derive passes them to
 /// `deserialize_struct`; this deserializer only records them).
 pub fn struct_fields<T: serde::de::DeserializeOwned>() -> &'static [&'static str] {
-    struct Probe<'a>(&'a mut &'static [&'static str]);
-    #[derive(Debug)]
-    struct Stop;
-    impl std::fmt::Display for Stop {
-        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("field names recorded")
-        }
-    }
-    impl std::error::Error for Stop {}
-    impl serde::de::Error for Stop {
-        fn custom<M: std::fmt::Display>(_: M) -> Self {
-            Stop
-        }
-    }
-    impl<'de> serde::Deserializer<'de> for Probe<'_> {
-        type Error = Stop;
-        fn deserialize_struct<V: serde::de::Visitor<'de>>(
-            self,
-            _name: &'static str,
-            fields: &'static [&'static str],
-            _visitor: V,
-        ) -> Result<V::Value, Stop> {
-            *self.0 = fields;
-            Err(Stop)
-        }
-        fn deserialize_any<V: serde::de::Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
-            Err(Stop)
-        }
-        serde::forward_to_deserialize_any! {
-            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
-            option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
-            ignored_any
-        }
-    }
     let mut fields: &'static [&'static str] = &[];
     let _ = T::deserialize(Probe(&mut fields));
     fields
+}
+
+/// A deserializer that records the field names passed to `deserialize_struct` and fails.
+pub struct Probe<'a>(&'a mut &'static [&'static str]);
+
+/// [`Probe`]'s error: the names are recorded (or the type is not a struct).
+#[derive(Debug)]
+pub struct Stop;
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("field names recorded")
+    }
+}
+
+impl std::error::Error for Stop {}
+
+impl serde::de::Error for Stop {
+    fn custom<M: std::fmt::Display>(_: M) -> Self {
+        Stop
+    }
+}
+
+impl<'de> serde::Deserializer<'de> for Probe<'_> {
+    type Error = Stop;
+    fn deserialize_struct<V: serde::de::Visitor<'de>>(
+        self,
+        _name: &'static str,
+        fields: &'static [&'static str],
+        _visitor: V,
+    ) -> Result<V::Value, Stop> {
+        *self.0 = fields;
+        Err(Stop)
+    }
+    fn deserialize_any<V: serde::de::Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
+        Err(Stop)
+    }
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+        option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+        ignored_any
+    }
+}
+
+/// A struct of the scene description read from a JSON object only: `from_fields` is serde's
+/// derived deserializer (`#[serde(remote = "Self")]` makes it an inherent function), which
+/// [`object_only!`](crate::object_only) calls with the object's entries alone.
+///
+/// serde's derived `Deserialize` also reads a struct from an array of its field values in
+/// declaration order, so `"film": [64, 64]` would have been a 64×64 film and a whole scene
+/// could be an array; Mitsuba's format has no such form, and a scene file that means something
+/// else by an array must not render silently.
+pub trait ObjectFields<'de>: Sized {
+    fn from_fields<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error>;
+}
+
+/// The field names of an [`ObjectFields`] struct, in declaration order (as [`struct_fields`]).
+pub fn object_fields<T: for<'de> ObjectFields<'de>>() -> &'static [&'static str] {
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::from_fields(Probe(&mut fields));
+    fields
+}
+
+/// The visitor of an [`ObjectFields`] struct: a JSON object, handed to the derived reader;
+/// anything else is refused as "invalid type: …, expected an object".
+pub struct ObjectOnly<T>(pub std::marker::PhantomData<T>);
+
+impl<'de, T: ObjectFields<'de>> serde::de::Visitor<'de> for ObjectOnly<T> {
+    type Value = T;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("an object")
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, a: A) -> Result<T, A::Error> {
+        T::from_fields(serde::de::value::MapAccessDeserializer::new(a))
+    }
+}
+
+/// `Deserialize` (from a JSON object only, [`ObjectFields`]) and `Serialize` for structs that
+/// derive both with `#[serde(remote = "Self")]`: `object_only!(FilmDesc, GaussianDesc);`
+#[macro_export]
+macro_rules! object_only {
+    ($($t:ident),+ $(,)?) => {$(
+        impl<'de> $crate::scene::tagged::ObjectFields<'de> for $t {
+            fn from_fields<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                // The inherent function `#[serde(remote = "Self")]` derives.
+                $t::deserialize(d)
+            }
+        }
+        impl<'de> serde::Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                // The field names, for deserializers that ask for them ([`struct_fields`]).
+                static FIELDS: std::sync::OnceLock<&'static [&'static str]> =
+                    std::sync::OnceLock::new();
+                let fields = *FIELDS.get_or_init($crate::scene::tagged::object_fields::<$t>);
+                d.deserialize_struct(
+                    stringify!($t),
+                    fields,
+                    $crate::scene::tagged::ObjectOnly::<$t>(std::marker::PhantomData),
+                )
+            }
+        }
+        impl serde::Serialize for $t {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                $t::serialize(self, s)
+            }
+        }
+    )+};
 }
 
 /// serde's message for an unknown field (`serde::de::Error::unknown_field`), for a list of

@@ -3,7 +3,7 @@
 use super::{Builder, Result};
 use crate::anim::{AnimatedTransform, Motion};
 use crate::geometry::{Mat4, Transform, Vec3};
-use crate::scene::desc::{MatrixDesc, ScaleDesc, ToWorldDesc, TransformOp};
+use crate::scene::desc::{LookAtDesc, MatrixDesc, RotateDesc, ScaleDesc, ToWorldDesc, TransformOp};
 
 impl Builder<'_> {
     /// A static or keyed `to_world` at `path`. `check(transform, path)` applies the owner's own
@@ -54,8 +54,8 @@ impl Builder<'_> {
         }
         for (j, (a, b)) in prev.iter().zip(next).enumerate() {
             if let (
-                TransformOp::Rotate { axis: a0, angle: x },
-                TransformOp::Rotate { axis: a1, angle: y },
+                TransformOp::Rotate(RotateDesc { axis: a0, angle: x }),
+                TransformOp::Rotate(RotateDesc { axis: a1, angle: y }),
             ) = (a, b)
             {
                 let (u, v) = (Vec3::from_array(*a0), Vec3::from_array(*a1));
@@ -82,7 +82,7 @@ impl Builder<'_> {
                 TransformOp::Translate(t) => {
                     Mat4::from_translation(self.vec3(*t, &format!("{p}.translate"))?)
                 }
-                TransformOp::Rotate { axis, angle } => {
+                TransformOp::Rotate(RotateDesc { axis, angle }) => {
                     let a = self.vec3(*axis, &format!("{p}.rotate.axis"))?;
                     self.check(a.length() > 0.0, &format!("{p}.rotate.axis"), || {
                         "must not be zero".into()
@@ -118,7 +118,7 @@ impl Builder<'_> {
                     })?;
                     Mat4::from_cols_array_2d(&rows).transpose()
                 }
-                TransformOp::LookAt { origin, target, up } => {
+                TransformOp::LookAt(LookAtDesc { origin, target, up }) => {
                     let o = self.vec3(*origin, &format!("{p}.look_at.origin"))?;
                     let t = self.vec3(*target, &format!("{p}.look_at.target"))?;
                     let u = self.vec3(*up, &format!("{p}.look_at.up"))?;

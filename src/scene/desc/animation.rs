@@ -21,10 +21,11 @@
 //! assert_eq!((a.fps, a.frames, a.shutter_angle, a.start), (24.0, 48, 180.0, 0.0));
 //! ```
 
+use crate::object_only;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct AnimationDesc {
     /// Frames per second of scene time.
     pub fps: f32,
@@ -37,6 +38,7 @@ pub struct AnimationDesc {
     #[serde(default)]
     pub start: f32,
 }
+object_only!(AnimationDesc);
 
 fn default_shutter_angle() -> f32 {
     180.0

@@ -1,6 +1,7 @@
 //! BSDFs: `bsdfs` entries and `shapes[i].bsdf`.
 
 use super::{SpectrumDesc, TextureDesc, V3, json_kind, yes};
+use crate::object_only;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -46,11 +47,12 @@ tagged_enum!(BsdfDesc, "bsdf", {
 });
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DiffuseDesc {
     #[serde(default = "half")]
     pub reflectance: TextureDesc,
 }
+object_only!(DiffuseDesc);
 fn half() -> TextureDesc {
     TextureDesc::Spectrum(SpectrumDesc::Value(0.5))
 }
@@ -59,7 +61,7 @@ fn one() -> TextureDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct ConductorDesc {
     /// Named measured metal (`Au`, `Ag`, `Cu`, `Al`, …) or `none` (perfect mirror, the default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -71,6 +73,7 @@ pub struct ConductorDesc {
     #[serde(default = "one")]
     pub specular_reflectance: TextureDesc,
 }
+object_only!(ConductorDesc);
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -81,7 +84,7 @@ pub enum DistributionDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct RoughConductorDesc {
     #[serde(default)]
     pub distribution: DistributionDesc,
@@ -102,6 +105,7 @@ pub struct RoughConductorDesc {
     #[serde(default = "one")]
     pub specular_reflectance: TextureDesc,
 }
+object_only!(RoughConductorDesc);
 
 /// An index of refraction: a number, a named preset (Mitsuba's table: `bk7`, `air`, `water`, …),
 /// or a Sellmeier glass (`{"type": "sellmeier", "B": [..], "C": [..]}` with C in µm², or
@@ -134,7 +138,7 @@ impl<'de> Deserialize<'de> for IorDesc {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SellmeierDesc {
     #[serde(rename = "type")]
     pub kind: SellmeierTag,
@@ -145,6 +149,7 @@ pub struct SellmeierDesc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
 }
+object_only!(SellmeierDesc);
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -160,7 +165,7 @@ fn air() -> IorDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DielectricDesc {
     #[serde(default = "bk7")]
     pub int_ior: IorDesc,
@@ -171,9 +176,10 @@ pub struct DielectricDesc {
     #[serde(default = "one")]
     pub specular_transmittance: TextureDesc,
 }
+object_only!(DielectricDesc);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct RoughDielectricDesc {
     #[serde(default)]
     pub distribution: DistributionDesc,
@@ -194,3 +200,4 @@ pub struct RoughDielectricDesc {
     #[serde(default = "one")]
     pub specular_transmittance: TextureDesc,
 }
+object_only!(RoughDielectricDesc);

@@ -1,6 +1,7 @@
 //! Emitters: `emitters` (point, directional, constant) and the area emitter of a shape.
 
 use super::{SpectrumDesc, ToWorldDesc, V3, unit};
+use crate::object_only;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -18,7 +19,7 @@ tagged_enum!(EmitterDesc, "emitter", {
 });
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct PointDesc {
     #[serde(default)]
     pub position: V3,
@@ -29,9 +30,10 @@ pub struct PointDesc {
     #[serde(default)]
     pub to_world: ToWorldDesc,
 }
+object_only!(PointDesc);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DirectionalDesc {
     /// Direction the light travels.
     #[serde(default = "plus_z")]
@@ -43,26 +45,29 @@ pub struct DirectionalDesc {
     #[serde(default)]
     pub to_world: ToWorldDesc,
 }
+object_only!(DirectionalDesc);
 fn plus_z() -> V3 {
     [0.0, 0.0, 1.0]
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct ConstantDesc {
     #[serde(default = "unit")]
     pub radiance: SpectrumDesc,
 }
+object_only!(ConstantDesc);
 
 /// `{"type": "area", "radiance": ...}` inside a shape: one-sided emission on the normal's side.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct AreaEmitterDesc {
     #[serde(rename = "type")]
     pub kind: AreaTag,
     #[serde(default = "unit")]
     pub radiance: SpectrumDesc,
 }
+object_only!(AreaEmitterDesc);
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

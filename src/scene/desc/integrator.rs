@@ -1,5 +1,6 @@
 //! `integrator`: what the path tracer computes (read by `render::RenderSettings`).
 
+use crate::object_only;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -41,7 +42,7 @@ pub enum LightSamplerDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct PathDesc {
     /// Maximum number of path segments; −1 = unlimited (Mitsuba's meaning).
     pub max_depth: i32,
@@ -51,6 +52,7 @@ pub struct PathDesc {
     pub strategy: StrategyDesc,
     pub light_sampler: LightSamplerDesc,
 }
+object_only!(PathDesc);
 
 impl Default for PathDesc {
     fn default() -> Self {

@@ -7,6 +7,10 @@
 //! One file per part of a scene file: [`integrator`], [`sensor`] (with its film and sampler),
 //! [`transform`] (`to_world` chains), [`spectrum`], [`texture`], [`bsdf`], [`shape`], [`emitter`]
 //! and [`animation`] (frame sequences).
+//!
+//! Every struct here derives its readers with `#[serde(remote = "Self")]` and gets its
+//! `Deserialize` from [`object_only!`](crate::object_only): read from a JSON object only, never
+//! from the array of its values that serde's derive would also take.
 
 pub mod animation;
 pub mod bsdf;
@@ -28,6 +32,7 @@ pub use spectrum::*;
 pub use texture::*;
 pub use transform::*;
 
+use crate::object_only;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -35,7 +40,7 @@ pub type V3 = [f32; 3];
 
 /// A whole scene file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SceneDesc {
     #[serde(default)]
     pub integrator: IntegratorDesc,
@@ -55,6 +60,7 @@ pub struct SceneDesc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<AnimationDesc>,
 }
+object_only!(SceneDesc);
 
 // Defaults shared by several parts (serde's `default = "..."` needs a function).
 

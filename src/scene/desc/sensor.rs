@@ -2,6 +2,7 @@
 
 use super::ToWorldDesc;
 pub use crate::camera::FovAxis;
+use crate::object_only;
 use crate::tagged_enum;
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +28,7 @@ impl SensorDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct PerspectiveDesc {
     /// Field of view in degrees along `fov_axis`; without it, `focal_length` is used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -58,6 +59,7 @@ pub struct PerspectiveDesc {
     #[serde(default)]
     pub sampler: SamplerDesc,
 }
+object_only!(PerspectiveDesc);
 
 fn default_near_clip() -> f32 {
     0.01
@@ -67,12 +69,13 @@ fn default_far_clip() -> f32 {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct FilmDesc {
     pub width: u32,
     pub height: u32,
     pub rfilter: FilterDesc,
 }
+object_only!(FilmDesc);
 
 impl Default for FilmDesc {
     fn default() -> Self {
@@ -93,14 +96,16 @@ pub enum FilterDesc {
 tagged_enum!(FilterDesc, "rfilter", { "box" => Box, "gaussian" => Gaussian });
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct BoxDesc {}
+object_only!(BoxDesc);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct GaussianDesc {
     pub stddev: f32,
 }
+object_only!(GaussianDesc);
 impl Default for GaussianDesc {
     fn default() -> Self {
         Self { stddev: 0.5 }
@@ -108,13 +113,14 @@ impl Default for GaussianDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct SamplerDesc {
     #[serde(rename = "type")]
     pub kind: SamplerKind,
     pub sample_count: u32,
     pub seed: u64,
 }
+object_only!(SamplerDesc);
 impl Default for SamplerDesc {
     fn default() -> Self {
         Self {

@@ -9,6 +9,7 @@
 //! ```
 
 use super::{AreaEmitterDesc, BsdfRef, ToWorldDesc, V3, one, yes};
+use crate::object_only;
 use crate::tagged_common;
 use serde::{Deserialize, Serialize};
 
@@ -32,7 +33,7 @@ tagged_common!(ShapeDesc { common: ShapeCommonDesc, kind: ShapeKindDesc }, "shap
 
 /// The fields every shape has, whatever its type.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct ShapeCommonDesc {
     #[serde(default)]
     pub to_world: ToWorldDesc,
@@ -44,6 +45,7 @@ pub struct ShapeCommonDesc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub emitter: Option<AreaEmitterDesc>,
 }
+object_only!(ShapeCommonDesc);
 
 /// The shape's type and the fields only that type has.
 #[derive(Clone, Debug, Serialize)]
@@ -58,21 +60,23 @@ pub enum ShapeKindDesc {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SphereDesc {
     #[serde(default)]
     pub center: V3,
     #[serde(default = "one")]
     pub radius: f32,
 }
+object_only!(SphereDesc);
 
 /// Rectangle, cube and disk: no fields of their own (their size and placement is `to_world`).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct BasicShapeDesc {}
+object_only!(BasicShapeDesc);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct MeshFileDesc {
     /// Path relative to the scene file.
     pub filename: String,
@@ -81,3 +85,4 @@ pub struct MeshFileDesc {
     #[serde(default = "yes")]
     pub flip_tex_coords: bool,
 }
+object_only!(MeshFileDesc);

@@ -1,6 +1,7 @@
 //! Spectrum-valued parameters: a number, a reference into `spectra`, or a spectrum object.
 
 use super::{V3, json_kind, one};
+use crate::object_only;
 use serde::{Deserialize, Serialize};
 
 /// A spectrum-valued parameter. A plain number means a constant for reflectances and IORs but
@@ -27,10 +28,11 @@ pub enum SpectrumDesc {
 }
 
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 struct RgbSpec {
     value: V3,
 }
+object_only!(RgbSpec);
 #[derive(Serialize, Deserialize)]
 #[serde(
     untagged,
@@ -41,23 +43,26 @@ enum SpecValue {
     Tabulated(Vec<[f32; 2]>),
 }
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 struct SpecSpec {
     value: SpecValue,
 }
+object_only!(SpecSpec);
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 struct BlackbodySpec {
     temperature: f32,
     #[serde(default = "one")]
     scale: f32,
 }
+object_only!(BlackbodySpec);
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 struct D65Spec {
     #[serde(default = "one")]
     scale: f32,
 }
+object_only!(D65Spec);
 
 impl<'de> Deserialize<'de> for SpectrumDesc {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {

@@ -1,6 +1,7 @@
 //! Reflectance-like parameters: a spectrum, or a texture that varies over the surface.
 
 use super::{SpectrumDesc, TransformOp, json_kind};
+use crate::object_only;
 use serde::{Deserialize, Serialize};
 
 /// A parameter Mitsuba accepts a texture for (a diffuse `reflectance`, the `specular_*`
@@ -14,7 +15,7 @@ pub enum TextureDesc {
 /// `{"type": "checkerboard", "color0": .., "color1": .., "to_uv": [steps]}`
 /// (`crate::texture::Checkerboard`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct CheckerboardDesc {
     #[serde(default = "point_four")]
     pub color0: SpectrumDesc,
@@ -24,6 +25,7 @@ pub struct CheckerboardDesc {
     #[serde(default)]
     pub to_uv: Vec<TransformOp>,
 }
+object_only!(CheckerboardDesc);
 
 // Mitsuba's defaults.
 fn point_four() -> SpectrumDesc {

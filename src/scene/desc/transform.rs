@@ -1,6 +1,7 @@
 //! `to_world`: a chain of transform steps.
 
 use super::V3;
+use crate::object_only;
 use serde::{Deserialize, Serialize};
 
 /// One step of a `to_world` chain. The chain `[a, b, c]` is the matrix `A·B·C` (as Mitsuba's
@@ -9,19 +10,31 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum TransformOp {
     Translate(V3),
-    Rotate {
-        axis: V3,
-        angle: f32,
-    },
+    Rotate(RotateDesc),
     Scale(ScaleDesc),
     /// Row-major 4×4 matrix (16 numbers or 4 rows of 4).
     Matrix(MatrixDesc),
-    LookAt {
-        origin: V3,
-        target: V3,
-        up: V3,
-    },
+    LookAt(LookAtDesc),
 }
+
+/// `{"rotate": {"axis": [x, y, z], "angle": degrees}}`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(remote = "Self", deny_unknown_fields)]
+pub struct RotateDesc {
+    pub axis: V3,
+    pub angle: f32,
+}
+object_only!(RotateDesc);
+
+/// `{"look_at": {"origin": ..., "target": ..., "up": ...}}`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(remote = "Self", deny_unknown_fields)]
+pub struct LookAtDesc {
+    pub origin: V3,
+    pub target: V3,
+    pub up: V3,
+}
+object_only!(LookAtDesc);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged, expecting = "a number or [x, y, z]")]
@@ -60,18 +73,20 @@ impl ToWorldDesc {
 
 /// The keyed form of a [`ToWorldDesc`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct KeysDesc {
     pub keys: Vec<TransformKeyDesc>,
 }
+object_only!(KeysDesc);
 
 /// One key: the chain of steps that holds at `time`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct TransformKeyDesc {
     pub time: f32,
     pub to_world: Vec<TransformOp>,
 }
+object_only!(TransformKeyDesc);
 
 // An array is a chain, an object is keys. Written by hand (not `untagged`) so that an error
 // inside either form keeps its JSON path (`to_world.keys[1].to_world[0].scale`).
