@@ -656,10 +656,14 @@ impl RenderJob<'_> {
     /// Fail before rendering unless a frame's EXR and preview can be written
     /// ([`app::outputs::check`]).
     fn check_outputs(&self, exr: &Path, preview: Option<&Path>) -> Result<(), Failure> {
-        use app::outputs::Named;
+        use app::outputs::{Format, Named};
         let inputs = self.named_inputs();
-        let mut outputs = vec![Named::new("-o", exr)];
-        outputs.extend(preview.map(|p| Named::new("--preview", p)));
+        let format = match self.piece {
+            Some(_) => Format::Piece,
+            None => Format::Exr,
+        };
+        let mut outputs = vec![Named::writing("-o", exr, format)];
+        outputs.extend(preview.map(|p| Named::writing("--preview", p, Format::Png)));
         app::outputs::check(&inputs, &outputs).map_err(Failure::user)
     }
 
@@ -722,7 +726,7 @@ impl RenderJob<'_> {
         let ckpt = a.checkpoint.map(|_| checkpoint::path_for(output));
         let mut settings = self.settings.clone();
         {
-            use app::outputs::Named;
+            use app::outputs::{Format, Named};
             let mut inputs = self.named_inputs();
             // Continuing the checkpoint that this render will also write is what --resume is
             // for; any other output over the checkpoint is refused.
@@ -734,8 +738,8 @@ impl RenderJob<'_> {
             {
                 inputs.push(Named::new("--resume", r));
             }
-            let mut outputs = vec![Named::new("-o", output)];
-            outputs.extend(preview.map(|p| Named::new("--preview", p)));
+            let mut outputs = vec![Named::writing("-o", output, Format::Exr)];
+            outputs.extend(preview.map(|p| Named::writing("--preview", p, Format::Png)));
             outputs.extend(ckpt.as_deref().map(|c| Named::new("the checkpoint", c)));
             if let Some(r) = resume {
                 for o in &outputs[..outputs.len() - ckpt.is_some() as usize] {

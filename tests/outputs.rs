@@ -321,3 +321,54 @@ fn validate_never_reports_success_for_nothing() {
     assert!(r.stderr.contains("no Mitsuba reference: b"), "{}", r.stderr);
     assert!(report().contains("without a Mitsuba reference"));
 }
+
+/// An output whose extension names another format than the one written to it is refused:
+/// `-o out.png` would have been an OpenEXR file named `.png`. Names without an extension, or
+/// with one that names no format, are taken as given; the case of the extension does not matter.
+#[test]
+fn an_output_named_for_another_format_is_refused() {
+    let dir = setup("formats");
+    std::fs::write(dir.join("out.png"), b"previous").unwrap();
+    for (args, expect) in [
+        (
+            &["-o", "out.png"][..],
+            &["-o out.png", "OpenEXR", "name it .exr"][..],
+        ),
+        (&["-o", "out.JPG"], &["-o out.JPG", "OpenEXR", ".jpg"]),
+        (
+            &["-o", "a.exr", "--preview", "p.exr"],
+            &["--preview p.exr", "PNG", "name it .png"],
+        ),
+        (
+            &["-o", "a.tiff", "--crop", "0,8,0,6"],
+            &["-o a.tiff", "film state", "name it .piece"],
+        ),
+        (
+            &["-o", "a.piece"],
+            &["-o a.piece", "OpenEXR", "name it .exr"],
+        ),
+    ] {
+        let mut a = vec!["render", "s.json", "-q"];
+        a.extend_from_slice(args);
+        refused(&neumann_at(&dir, &a), expect);
+    }
+    assert_eq!(std::fs::read(dir.join("out.png")).unwrap(), b"previous");
+    for (args, out) in [
+        (&["-o", "plain"][..], "plain"),
+        (&["-o", "upper.EXR", "--preview", "p.APNG"], "upper.EXR"),
+        (&["-o", "v.2", "--crop", "0,8,0,6"], "v.2"),
+    ] {
+        let mut a = vec!["render", "s.json", "-q"];
+        a.extend_from_slice(args);
+        let r = neumann_at(&dir, &a);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert!(dir.join(out).is_file(), "{out}");
+    }
+    // The other commands' outputs alike.
+    let r = neumann_at(&dir, &["merge", "v.2", "-o", "m.png"]);
+    refused(&r, &["-o m.png", "OpenEXR"]);
+    let r = neumann_at(&dir, &["merge", "v.2", "--state", "m.exr"]);
+    refused(&r, &["--state m.exr", "film state"]);
+    let r = neumann_at(&dir, &["compare", "plain", "plain", "--png", "z.exr"]);
+    refused(&r, &["--png z.exr", "PNG"]);
+}

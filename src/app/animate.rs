@@ -6,7 +6,7 @@
 //! shrinks the linear image by area averaging, which keeps a README animation small.
 
 use super::frames::{FramePattern, FrameRange};
-use super::outputs::Named;
+use super::outputs::{Format, Named};
 use neumann::film::{Image, frame_keys, png_io};
 use std::path::PathBuf;
 
@@ -55,7 +55,7 @@ pub fn run(a: &AnimateArgs) -> Result<(), String> {
     let inputs: Vec<Named> = (range.frames().zip(&paths))
         .map(|(f, p)| Named::new(format!("frame {f}"), p))
         .collect();
-    super::outputs::check(&inputs, &[Named::new("-o", &a.output)])?;
+    super::outputs::check(&inputs, &[Named::writing("-o", &a.output, Format::Png)])?;
 
     let mut frames = Vec::with_capacity(range.len() as usize);
     let mut size = None;

@@ -1,6 +1,6 @@
 //! `neumann compare OURS.exr REF.exr`: the block test from the command line.
 
-use super::outputs::Named;
+use super::outputs::{Format, Named};
 use neumann::compare::{CompareOptions, compare_files, load_estimate, write_comparison_png};
 use std::path::PathBuf;
 
@@ -87,7 +87,7 @@ pub fn run(a: &CompareArgs) -> Result<bool, String> {
                 .as_deref()
                 .map(|p| Named::new("the variance of REF", p)),
         );
-        super::outputs::check(&inputs, &[Named::new("--png", png)])?;
+        super::outputs::check(&inputs, &[Named::writing("--png", png, Format::Png)])?;
     }
     let report = compare_files(
         &a.ours,

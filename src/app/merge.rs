@@ -14,7 +14,7 @@
 //! comes from the pooled second moments. `--state` writes the merged film state, which a later
 //! merge takes with more pieces (a reference refined across days).
 
-use super::outputs::{Named, check};
+use super::outputs::{Format, Named, check};
 use crate::Failure;
 use neumann::film::{
     ExrCompression, ExrOptions, Film, FilmOptions, MetaValue, RenderInfo, SampleRange, StateHeader,
@@ -83,9 +83,13 @@ fn check_and_merge(
         .map(|p| Named::new("a piece", p))
         .collect();
     let mut outputs = Vec::new();
-    outputs.extend(a.output.as_deref().map(|p| Named::new("-o", p)));
-    outputs.extend(a.state.as_deref().map(|p| Named::new("--state", p)));
-    outputs.extend(a.preview.as_deref().map(|p| Named::new("--preview", p)));
+    for (flag, path, format) in [
+        ("-o", &a.output, Format::Exr),
+        ("--state", &a.state, Format::Piece),
+        ("--preview", &a.preview, Format::Png),
+    ] {
+        outputs.extend(path.as_deref().map(|p| Named::writing(flag, p, format)));
+    }
     check(&inputs, &outputs)?;
     if let Some(p) = &a.state {
         super::pieces::check_piece_name(p).map_err(|e| e.replacen("-o", "--state", 1))?;

@@ -2,15 +2,18 @@
 //! before any work is done: each output may be replaced ([`neumann::film::check_output`]: absent
 //! or a regular file, in a writable directory; links followed), and no output is also an input
 //! or another output (`-o` naming the scene file, `--preview` equal to `-o`, `compare --png`
-//! naming one of the images it compares).
+//! naming one of the images it compares), and no output's extension names a format other than
+//! the one written to it ([`Format`]: `-o out.png` for an EXR).
 
 use neumann::film::check_output;
 use std::path::{Path, PathBuf};
 
-/// A file named on the command line or by a scene, with what names it (`-o`, `the scene file`).
+/// A file named on the command line or by a scene, with what names it (`-o`, `the scene file`)
+/// and, for an output, the format written to it.
 pub struct Named<'a> {
     pub what: String,
     pub path: &'a Path,
+    pub format: Option<Format>,
 }
 
 impl<'a> Named<'a> {
@@ -18,8 +21,71 @@ impl<'a> Named<'a> {
         Self {
             what: what.into(),
             path,
+            format: None,
         }
     }
+
+    /// An output that holds `format`: a name whose extension says another format is refused.
+    pub fn writing(what: impl Into<String>, path: &'a Path, format: Format) -> Self {
+        Self {
+            format: Some(format),
+            ..Self::new(what, path)
+        }
+    }
+}
+
+/// What an output holds, for [`check`] to refuse a name that says otherwise (`-o out.png`
+/// would have been an OpenEXR file named `.png`, which viewers then fail to open or show as
+/// garbage). Names without an extension, or with one that names no format, are taken as given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Format {
+    Exr,
+    Png,
+    /// A film state (`render --samples/--crop`, `merge --state`).
+    Piece,
+}
+
+/// Extensions of files neumann reads or that image tools write: one of these on an output that
+/// holds another format is a mistake, not a choice.
+const KNOWN: &[&str] = &[
+    "exr", "png", "apng", "piece", "jpg", "jpeg", "hdr", "pfm", "ppm", "pgm", "tif", "tiff", "bmp",
+    "gif", "webp", "json", "obj", "ply", "xml",
+];
+
+impl Format {
+    fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Format::Exr => &["exr"],
+            Format::Png => &["png", "apng"],
+            Format::Piece => &["piece"],
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Format::Exr => "an OpenEXR image",
+            Format::Png => "a PNG image",
+            Format::Piece => "a film state (a piece for `neumann merge`)",
+        }
+    }
+}
+
+/// Refuses `o` if its extension names a format other than the one written to it.
+fn check_format(o: &Named) -> Result<(), String> {
+    let (Some(format), Some(ext)) = (o.format, o.path.extension()) else {
+        return Ok(());
+    };
+    let ext = ext.to_string_lossy().to_lowercase();
+    if format.extensions().contains(&ext.as_str()) || !KNOWN.contains(&ext.as_str()) {
+        return Ok(());
+    }
+    Err(format!(
+        "{} {}: writes {}, but the name says .{ext}: name it .{}",
+        o.what,
+        o.path.display(),
+        format.describe(),
+        format.extensions()[0]
+    ))
 }
 
 /// Checks `outputs` (see the module doc); the error is one line naming the flag and the file.
@@ -44,6 +110,8 @@ pub fn check(inputs: &[Named], outputs: &[Named]) -> Result<(), String> {
                 other.path.display()
             ));
         }
+        // Last: a device, an input or another output is the graver mistake to report.
+        check_format(o)?;
     }
     Ok(())
 }
