@@ -416,9 +416,6 @@ fn run_render(a: &RenderArgs) -> Result<(), Failure> {
                 "--samples splits a fixed number of samples: give --spp, not --time-budget",
             ));
         }
-        if let Some(o) = &a.output {
-            app::pieces::check_piece_name(o).map_err(Failure::user)?;
-        }
     }
     if a.variance && a.spp == Some(1) && a.time_budget.is_none() {
         return Err(Failure::user(

@@ -91,9 +91,6 @@ fn check_and_merge(
         outputs.extend(path.as_deref().map(|p| Named::writing(flag, p, format)));
     }
     check(&inputs, &outputs)?;
-    if let Some(p) = &a.state {
-        super::pieces::check_piece_name(p).map_err(|e| e.replacen("-o", "--state", 1))?;
-    }
 
     let pieces: Vec<Piece> = (a.pieces.iter())
         .map(|p| {

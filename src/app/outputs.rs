@@ -65,7 +65,7 @@ impl Format {
         match self {
             Format::Exr => "an OpenEXR image",
             Format::Png => "a PNG image",
-            Format::Piece => "a film state (a piece for `neumann merge`)",
+            Format::Piece => "a film state (a piece: `neumann merge` the pieces into an EXR)",
         }
     }
 }

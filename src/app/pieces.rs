@@ -84,20 +84,6 @@ pub fn default_name(stem: &str, samples: Option<Samples>, crop: Option<TileRect>
     name + ".piece"
 }
 
-/// Refuses an image name for a piece's output: a piece is a film state, and an `.exr` name
-/// would pass for an image.
-pub fn check_piece_name(path: &Path) -> Result<(), String> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-    match ext.as_deref() {
-        Some("exr" | "png") => Err(format!(
-            "-o {}: a piece (--samples, --crop) is written as a film state, not an image: name \
-             it .piece, and `neumann merge` the pieces into an EXR",
-            path.display()
-        )),
-        _ => Ok(()),
-    }
-}
-
 /// What a complete piece of this render holds, for a rerun to recognise it.
 pub struct ExpectedPiece<'a> {
     pub frame: u32,
